@@ -19,7 +19,8 @@ occupant:
   # the door trim, in the bag's path.
   pose: {xyz_m: [0.075, 0.17, 0.447], rpy_deg: [0, 0, 0]}
   joint_positions_deg:
-    # Legs stretched forward over the cushion (a child's legs on a booster).
+    # Knees bent 80°: the thighs lie on the booster, the lower legs hang against the front of
+    # the seat cushion (a child's legs on a booster).
     knee_joint_l: -80
     knee_joint_r: -80
   struck_side: front
