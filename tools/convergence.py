@@ -59,7 +59,7 @@ PANEL_GRID_NOTE = (
     "gives 118 N, so it is the grid, not the step. The neck tension follows the vertical force "
     "of the bag on the torso, and that force is a contact artefact: the gauge pressures "
     "(175–350 kPa) sink the rigid 2 cm panel boxes deep into flesh of 150–500 kPa modulus "
-    "(a 6 × 8 panel's contact patch on the 6yo's back is 2.5× its face), "
+    "(a 6 × 8 panel's contact patch on the 6yo's back is 2.5–3× its face), "
     "and their side walls and the slope of the flesh's pressure field push across the "
     "deployment axis, which a membrane cannot do beyond friction. `tools/contact_forces.py` "
     "measures it: on the 6yo's lumbar 823 N across the axis against 1142 N along it, 533 N of "
@@ -72,7 +72,9 @@ PANEL_GRID_NOTE = (
     "makes the 6yo's neck tensions converge (198, 201, 206 N) but moves the SID-IIs rib "
     "deflection by 27 % from 6 × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the bag's load, "
     "the ribs 0.1–0.2 kN each); a contact box that widens backwards at 45° removes the "
-    "force of the vented bag and converges within 6 %, but triples the 6yo's neck tension.")
+    "force of the vented bag and makes the 6yo converge within 6 %, but triples its neck "
+    "tension and leaves the SID-IIs rib deflection (1.77 against 1.06 mm) and the 3yo's neck "
+    "tension (22 %) far from converged.")
 
 
 def run(config: str, dt: float, panels: tuple[int, int], extra: tuple[str, ...] = ()) -> dict:
