@@ -39,42 +39,43 @@ TOLERANCES = {
 
 #: How to read the panel-grid tables (measured with this tool, default 6 × 8).
 PANEL_GRID_NOTE = (
-    "The panel-grid error is first order: a panel is either blocked or free, so the occupant's "
-    "outline on the bag face is resolved to one panel. The face tension (T = Δp·R, R = 3 cm) "
-    "keeps the free face from reaching into the gaps between the occupant's body parts, so the "
-    "peak pressure moves by at most 1.3 % from 6 × 8 to 10 × 13 panels, and with it the "
-    "deflections, rates, VC and Nij (within 4.1 %) and HIC (8.5 %). Without the tension "
-    "(`airbag.face_tension_radius_m=0`) free panels reached into those gaps as fingers one "
-    "panel wide, whose side walls leak, and the grid moved the 6yo's Nij by 15 %, its HIC by "
-    "34 % and the SID-IIs HIC by 52 %. The study's 3 × 4 grid (one panel per strap) is 40 % "
-    "off on the SID-IIs rib deflection.\n\n"
-    "The neck tensions move by 5–14 % (44–127 N; at most 1.1 points of their IARVs), and they "
-    "do not converge. Refined further by hand (`oopdrake run "
-    "scenarios/twg_3_3_3_5_hiii6yo.yaml --set airbag.panel_rows=14 --set "
-    "airbag.panel_cols=18 --set time_step_s=5e-5`; at 1e-4 s the 14 × 18 face tension is "
-    "capped), the 6yo's upper-neck tension is 103, 112, 120 and 142 N at 6 × 8, 8 × 10, "
-    "10 × 13 and 14 × 18 panels (lower neck 119, 119, 127, 155 N), while its Nij (0.483, "
-    "0.475, 0.478, 0.470), HIC (3.89, 3.78, 3.89, 3.94), thoracic deflection (2.32, 2.30, "
-    "2.31, 2.31 mm) and peak pressure (348, 346, 345, 346 kPa) converge; 10 × 13 at 5e-5 s "
-    "gives 118 N, so it is the grid, not the step. The neck tension follows the vertical force "
-    "of the bag on the torso, and that force is a contact artefact: the gauge pressures "
-    "(175–350 kPa) sink the rigid 2 cm panel boxes deep into flesh of 150–500 kPa modulus "
-    "(a 6 × 8 panel's contact patch on the 6yo's back is 2.5–3× its face), "
-    "and their side walls and the slope of the flesh's pressure field push across the "
-    "deployment axis, which a membrane cannot do beyond friction. `tools/contact_forces.py` "
-    "measures it: on the 6yo's lumbar 823 N across the axis against 1142 N along it, 533 N of "
-    "it beyond the friction cone, and 280 N on average still while the bag is vented "
-    "(limp). The part beyond friction grows with the grid (lumbar 533, 620, 674 N; thorax "
-    "495, 525, 696 N at 6 × 8, 10 × 13, 14 × 18), consistent with boxes that get taller "
-    "for their width. "
-    "Friction is not the cause (μ = 0: 80, 88, 93 N, still rising). Measured candidate "
-    "fixes, each of which moves the results and needs a recalibration: 4× stiffer flesh "
-    "makes the 6yo's neck tensions converge (198, 201, 206 N) but moves the SID-IIs rib "
-    "deflection by 27 % from 6 × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the bag's load, "
-    "the ribs 0.1–0.2 kN each); a contact box that widens backwards at 45° removes the "
-    "force of the vented bag and makes the 6yo converge within 6 %, but triples its neck "
-    "tension and leaves the SID-IIs rib deflection (1.77 against 1.06 mm) and the 3yo's neck "
-    "tension (22 %) far from converged.")
+    "The panel-grid error is first order: a panel is either blocked or free, so the "
+    "occupant's outline on the bag face is resolved to one panel. The face tension (T = Δp·R,"
+    " R = 3 cm) keeps the free face from reaching into the gaps between the occupant's body "
+    "parts, so the peak pressure moves by at most 1.3 % from 6 × 8 to 10 × 13 panels, and "
+    "with it the deflections, rates, VC and Nij (within 4.1 %) and HIC (8.5 %). Without the "
+    "tension (`airbag.face_tension_radius_m=0`) free panels reached into those gaps as "
+    "fingers one panel wide, whose side walls leak, and the grid moved the 6yo's Nij by 15 %,"
+    " its HIC by 34 % and the SID-IIs HIC by 52 %. The study's 3 × 4 grid (one panel per "
+    "strap) is 40 % off on the SID-IIs rib deflection.\n\n"
+    "The neck tensions move by 5–14 % (44–127 N; at most 1.1 points of their IARVs), and they"
+    " do not converge. Refined further by hand (`oopdrake run "
+    "scenarios/twg_3_3_3_5_hiii6yo.yaml --set airbag.panel_rows=14 --set airbag.panel_cols=18"
+    " --set time_step_s=5e-5`; at 1e-4 s the 14 × 18 face tension is capped), the 6yo's "
+    "upper-neck tension is 103, 112, 120 and 142 N at 6 × 8, 8 × 10, 10 × 13 and 14 × 18 "
+    "panels (lower neck 119, 119, 127, 155 N), while its Nij (0.483, 0.475, 0.478, 0.470), "
+    "HIC (3.89, 3.78, 3.89, 3.94), thoracic deflection (2.32, 2.30, 2.31, 2.31 mm) and "
+    "absolute peak pressure (348, 346, 345, 346 kPa) converge; 10 × 13 at 5e-5 s gives 118 N,"
+    " so it is the grid, not the step. The neck tension follows the vertical force of the bag"
+    " on the torso, and that force is a contact artefact: the bag pressures (72–246 kPa above"
+    " ambient) sink the rigid 2 cm panel boxes deep into flesh of 150–500 kPa modulus (a 6 × "
+    "8 panel's contact patch on the 6yo's back is 2.5–3× its face), and their side walls and "
+    "the slope of the flesh's pressure field push across the deployment axis, which a "
+    "membrane cannot do beyond friction. `tools/contact_forces.py` measures it: on the 6yo's "
+    "lumbar 823 N across the axis against 1142 N along it, 533 N of it beyond the friction "
+    "cone, and 280 N on average still while the bag is vented (limp). The part beyond "
+    "friction grows with the grid (lumbar 533, 620, 674 N; thorax 495, 525, 696 N at 6 × 8, "
+    "10 × 13, 14 × 18), consistent with boxes that get taller for their width. Friction is "
+    "not the cause (μ = 0: 80, 88, 93 N, still rising). Measured candidate fixes, each of "
+    "which moves the results and needs a recalibration: 4× stiffer flesh makes the 6yo's neck"
+    " tensions converge (198, 201, 206 N) but moves the SID-IIs rib deflection by 27 % from 6"
+    " × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the bag's load, the ribs 0.1–0.2 kN each); "
+    "with that flesh, 10 × 13 panels are within 5 % of 14 × 18 (at 5e-5 s) on every "
+    "deflection, rate, Nij and neck tension but the SID-IIs lower neck (6.7 %), and within 10"
+    " % on HIC but the 3yo's (0.13 against 0.11); a contact box that widens backwards at 45° "
+    "removes the force of the vented bag and makes the 6yo converge within 6 %, but triples "
+    "its neck tension and leaves the SID-IIs rib deflection (1.77 against 1.06 mm) and the "
+    "3yo's neck tension (22 %) far from converged.")
 
 
 def run(config: str, dt: float, panels: tuple[int, int], extra: tuple[str, ...] = ()) -> dict:
@@ -113,11 +114,18 @@ def iarv_points(a: dict, ref: dict, metric: str) -> float:
     return abs(a[key] - ref[key])
 
 
+def capped(r: dict) -> str:
+    """A column-label suffix for a variant whose face tension hit the step's stability cap."""
+    seconds = r.get("bag_face_tension_capped_s", 0.0)
+    return f" (tension capped {1e3 * seconds:.1f} ms)" if seconds > 0.0 else ""
+
+
 def table(ref: dict, variants: list[dict], label, default: dict
           ) -> tuple[list[str], bool, float]:
     """Markdown rows of one comparison; whether the default is within tolerance; its worst
     change in IARV points."""
-    header = ["metric", "finest"] + [label(r) for r in variants] + ["default Δ %IARV"]
+    header = (["metric", "finest" + capped(ref)] + [label(r) + capped(r) for r in variants]
+              + ["default Δ %IARV"])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     ok, worst_points = True, 0.0
     for metric, tol in TOLERANCES.items():
@@ -159,7 +167,10 @@ def main() -> int:
              "percentage points of the metric's IARV. Default: "
              f"{DEFAULT_STEP:g} s, {grid_name(*DEFAULT_GRID)} panels. Tolerance of the "
              "default: 5 %, HIC 10 %. At 2e-4 s the channels are sampled at 5 kHz, below the "
-             "10 kHz that CFC 1000 needs, so the injury criteria are refused (n/a)."
+             "10 kHz that CFC 1000 needs, so the injury criteria are refused (n/a). A column "
+             "marked \"tension capped\" held the face tension at the step's stability limit "
+             "for that long (`bag_face_tension_capped_s`): its face was slacker than the "
+             "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
     verdict_dt, verdict_grid, worst = True, True, {}
