@@ -67,15 +67,15 @@ PANEL_GRID_NOTE = (
     "friction grows with the grid (lumbar 533, 620, 674 N; thorax 495, 525, 696 N at 6 × 8, "
     "10 × 13, 14 × 18), consistent with boxes that get taller for their width. Friction is "
     "not the cause (μ = 0: 80, 88, 93 N, still rising). Measured candidate fixes, each of "
-    "which moves the results and needs a recalibration: 4× stiffer flesh makes the 6yo's neck"
-    " tensions converge (198, 201, 206 N) but moves the SID-IIs rib deflection by 27 % from 6"
-    " × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the bag's load, the ribs 0.1–0.2 kN each); "
-    "with that flesh, 10 × 13 panels are within 5 % of 14 × 18 (at 5e-5 s) on every "
-    "deflection, rate, Nij and neck tension but the SID-IIs lower neck (6.7 %), and within 10"
-    " % on HIC but the 3yo's (0.13 against 0.11); a contact box that widens backwards at 45° "
-    "removes the force of the vented bag and makes the 6yo converge within 6 %, but triples "
-    "its neck tension and leaves the SID-IIs rib deflection (1.77 against 1.06 mm) and the "
-    "3yo's neck tension (22 %) far from converged.")
+    "which moves the results and needs a recalibration: 4× stiffer flesh (every modulus of "
+    "the dummy × 4) makes the 6yo's neck tensions converge (198, 201, 206 N) but moves the "
+    "SID-IIs rib deflection by 27 % from 6 × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the "
+    "bag's load, the ribs 0.1–0.2 kN each); with that flesh, 10 × 13 panels are within 5 % of"
+    " 14 × 18 (at 5e-5 s) on every deflection, rate, Nij and neck tension but the SID-IIs "
+    "lower neck (6.7 %), and within 10 % on HIC but the 3yo's (0.13 against 0.11); a contact "
+    "box that widens backwards at 45° removes the force of the vented bag and makes the 6yo "
+    "converge within 6 %, but triples its neck tension and leaves the SID-IIs rib deflection "
+    "(1.77 against 1.06 mm) and the 3yo's neck tension (22 %) far from converged.")
 
 
 def run(config: str, dt: float, panels: tuple[int, int], extra: tuple[str, ...] = ()) -> dict:
