@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 
 import numpy as np
@@ -36,6 +37,36 @@ def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
+#: Headless Chromium sometimes hangs at start-up, whatever the flags: between 1 start in 10
+#: and 1 in 3 on a quiet 2-core machine (measured: 1 of 8 starts, 2 to 6 of 20 per flag set
+#: tried, 3 of 9 test runs). A render takes about 2 s, so each start gets its own time limit
+#: and a fresh profile; six starts all hanging is then about 1 in 1000.
+CHROMIUM_STARTS = 6
+CHROMIUM_START_TIMEOUT_S = 30
+
+
+def _screenshot(browser: str, url: str, shot, profile_root) -> None:
+    """Render ``url`` to ``shot`` in headless Chromium; a start that hangs is killed with its
+    child processes and started again."""
+    for start in range(CHROMIUM_STARTS):
+        proc = subprocess.Popen(
+            [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", f"--user-data-dir={profile_root / f'profile{start}'}",
+             "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--window-size=800,600",
+             "--virtual-time-budget=1500", f"--screenshot={shot}", url],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            code = proc.wait(timeout=CHROMIUM_START_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            continue
+        assert code == 0, f"chromium exited with {code}"
+        return
+    pytest.fail(f"headless chromium hung {CHROMIUM_STARTS} times")
+
+
 def test_replay_renders_in_headless_chromium(replay, tmp_path):
     browser = _chromium()
     if browser is None:
@@ -43,13 +74,7 @@ def test_replay_renders_in_headless_chromium(replay, tmp_path):
             pytest.fail("chromium is not installed: .ci/run must install Debian's chromium")
         pytest.skip("chromium not installed (apt-get install chromium)")
     shot = tmp_path / "shot.png"
-    subprocess.run(
-        [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-         "--no-first-run", "--disable-background-networking", "--disable-component-update",
-         "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}",
-         "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--window-size=800,600",
-         "--virtual-time-budget=1500", f"--screenshot={shot}", replay.as_uri()],
-        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    _screenshot(browser, replay.as_uri(), shot, tmp_path)
     pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=float)
     assert pixels.std() > 5.0  # not a blank page
     # The bag's fabric colour (near-white, slightly warm) is on screen.
