@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -59,7 +60,8 @@ def _screenshot(browser: str, url: str, shot, profile_root) -> None:
         try:
             code = proc.wait(timeout=CHROMIUM_START_TIMEOUT_S)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            with contextlib.suppress(ProcessLookupError):  # it may end just now
+                os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
             continue
         assert code == 0, f"chromium exited with {code}"
