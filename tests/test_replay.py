@@ -41,7 +41,7 @@ def _chromium() -> str | None:
 #: Headless Chromium sometimes hangs at start-up, whatever the flags: between 1 start in 10
 #: and 1 in 3 on a quiet 2-core machine (measured: 1 of 8 starts, 2 to 6 of 20 per flag set
 #: tried, 3 of 9 test runs). A render takes about 2 s, so each start gets its own time limit
-#: and a fresh profile; six starts all hanging is then about 1 in 1000.
+#: and a fresh profile; six starts all hanging is then at worst 1 in 700.
 CHROMIUM_STARTS = 6
 CHROMIUM_START_TIMEOUT_S = 30
 
