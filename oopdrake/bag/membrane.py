@@ -425,9 +425,8 @@ class MembraneLoad(LeafSystem):
         stretch = q_m - self._strap
         strap = np.where(stretch > 0.0, -self._k * stretch - self._c * v_mps, 0.0)
         strap = np.minimum(strap, 0.0)
-        gauge = pressure_pa - self._p_amb
-        forces = gauge * self._area + strap
-        tension = min(max(gauge, 0.0) * self._radius, self._max_tension)
+        forces = (pressure_pa - self._p_amb) * self._area + strap
+        tension = min(float(self.face_tension_n_per_m(pressure_pa)), self._max_tension)
         if tension > 0.0:  # none without a radius, below ambient, or with no room in the step
             forces += face_tension_forces_n(self._coupling, q_m, tension)
         return forces
