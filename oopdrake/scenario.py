@@ -61,10 +61,10 @@ class AirbagConfig:
     # Time the inflator fires, s (≥ 0); before it, the folded bag just sits.
     fire_time_s: float = 0.0
     # Panel grid on the module face: rows along module y, columns along module x (≥ 1 each).
-    # 6 × 8 gives square 2 cm panels on the study's footprint; the study's twelve straps are
-    # shared over them. Coarser grids overstate neck loads (docs/convergence.md).
-    panel_rows: int = 6
-    panel_cols: int = 8
+    # 10 × 13 gives square 1.2 cm panels on the study's footprint; the study's twelve straps
+    # are shared over them. Coarser grids overstate neck loads (docs/convergence.md).
+    panel_rows: int = 10
+    panel_cols: int = 13
     # Footprint of the bag on the module face, m (module x and y).
     footprint_width_m: float = DEFAULT_FOOTPRINT_WIDTH_M
     footprint_height_m: float = DEFAULT_FOOTPRINT_HEIGHT_M
@@ -116,7 +116,7 @@ class Scenario:
     # Simulated duration, s, (0, 2].
     duration_s: float = 0.06
     # Discrete plant time step, s, [1e-6, 1e-3]; the gas is updated at the same period.
-    time_step_s: float = 1e-4
+    time_step_s: float = 5e-5
     # MultibodyPlant discrete contact approximation: "similar", "sap", "lagged" or "tamsi".
     discrete_contact_approximation: str = "similar"
     # Fixture / interior models as Drake model directives (package://oopdrake/... URIs).

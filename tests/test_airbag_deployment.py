@@ -77,13 +77,13 @@ def test_contact_pushes_panels_back_and_raises_pressure(free, blocked):
 
 
 def test_panel_grid_does_not_change_the_free_bag(free):
-    """The twelve straps are shared over the panels: a 3 × 4 free bag fills like the 6 × 8 one.
+    """The twelve straps are shared over the panels: a 3 × 4 free bag fills like the 10 × 13 one.
 
     Per-panel strap stiffness scales as 12 / n, so the strap stretch under the same pressure,
     and with it the full volume, the time to full and the peak pressure, match.
     """
     panels = r"^panel_\d+_travel_m$"
-    assert free.channels.filter(regex=panels).shape[1] == 48  # the 6 × 8 default
+    assert free.channels.filter(regex=panels).shape[1] == 130  # the 10 × 13 default
     fine = free
     coarse = run_scenario(load_scenario(FREE, ["airbag.panel_rows=3", "airbag.panel_cols=4"]))
     assert coarse.status == "ok"
@@ -105,3 +105,69 @@ def test_strap_stiffness_is_shared_over_the_panels():
     assert panel_strap_stiffness_n_per_m(coarse, props) == pytest.approx(18_000 / 0.18)
     assert (fine.n_panels * panel_strap_stiffness_n_per_m(fine, props)
             == pytest.approx(coarse.n_panels * panel_strap_stiffness_n_per_m(coarse, props)))
+
+
+# A soft ball 8 cm in front of the wall, 4 cm beside and 3 cm above the bag's centre.
+BALL = ("directives=[{add_directives: {file: package://oopdrake/directives/"
+        "free_deployment.dmd.yaml}}, {add_model: {name: ball, file: 'file://%s'}}, "
+        "{add_weld: {parent: world, child: ball::ball, X_PC: {translation: "
+        "[0.14, 0.04, 0.93]}}}]")
+SPHERE_SDF = """<?xml version="1.0"?>
+<sdf version="1.9"><model name="ball"><link name="ball">
+  <collision name="ball"><geometry><sphere><radius>0.06</radius></sphere></geometry>
+    <drake:proximity_properties>
+      <drake:compliant_hydroelastic/><drake:hydroelastic_modulus>3e5</drake:hydroelastic_modulus>
+      <drake:mesh_resolution_hint>0.01</drake:mesh_resolution_hint>
+      <drake:mu_dynamic>0.5</drake:mu_dynamic><drake:mu_static>0.5</drake:mu_static>
+      <drake:hunt_crossley_dissipation>1.0</drake:hunt_crossley_dissipation>
+      <drake:relaxation_time>0.001</drake:relaxation_time>
+    </drake:proximity_properties></collision>
+</link></model></sdf>
+"""
+
+
+def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(tmp_path):
+    """A membrane pushes along its face normal, plus friction: against a soft ball off the bag's
+    centre (its round side across the panels, flesh-like 300 kPa) no panel pushes across the
+    deployment axis beyond the friction cone. Rigid contact boxes failed this: sunk into the
+    soft field, their side walls pushed sideways."""
+    from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
+    from pydrake.systems.analysis import Simulator
+
+    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+
+    sdf = tmp_path / "ball.sdf"
+    sdf.write_text(SPHERE_SDF, encoding="utf-8")
+    scenario = load_scenario(FREE, [BALL % sdf, "duration_s=0.03"])
+    built = build_diagram(scenario)
+    plant, inspector = built.plant, built.scene_graph.model_inspector()
+    panels = {body.index() for body in built.bag.panel_bodies(plant)}
+    simulator = Simulator(built.diagram)
+    plant_context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
+    axis = np.array([1.0, 0.0, 0.0])  # the wall's bag deploys along world +x
+    worst_excess, peak_axial = [0.0], [0.0]
+
+    def monitor(context):
+        results = plant.get_contact_results_output_port().Eval(plant_context)
+        axial_sum = 0.0
+        for k in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(k)
+            s = info.contact_surface()
+            ids = (s.id_M(), s.id_N())
+            bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index() for g in ids]
+            assert sum(b in panels for b in bodies) == 1  # a panel on the ball
+            mu = CalcContactFrictionFromSurfaceProperties(*(
+                inspector.GetProximityProperties(g).GetProperty("material", "coulomb_friction")
+                for g in ids)).dynamic_friction()
+            F = info.F_Ac_W().translational()
+            axial = abs(F @ axis)
+            off = np.linalg.norm(F - (F @ axis) * axis)
+            worst_excess[0] = max(worst_excess[0], off - mu * axial - 1e-9 * (1 + axial))
+            axial_sum += axial
+        peak_axial[0] = max(peak_axial[0], axial_sum)
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, plant, built.bag, 0.0, scenario.duration_s)
+    assert peak_axial[0] > 200.0  # the bag does press the ball
+    assert worst_excess[0] <= 0.0

@@ -117,14 +117,14 @@ def test_runs_execute_longest_expected_first(tmp_path: Path) -> None:
     assert sorted(s.index for s in order) == [s.index for s in specs]
     assert [s.config for s in order[:8]] == ["twg_3_3_3_6_sid2s"] * 8
     costs = [expected_cost(expected[s.index]) for s in order]
-    steps = 0.2 / 1e-4
+    steps = 0.2 / 5e-5  # the TWG scenarios: 0.2 s at 5e-5 s
     assert costs[0] == pytest.approx(steps * 25) and costs[-1] == pytest.approx(steps * 16)
     assert costs == sorted(costs, reverse=True)
     for (a, ca), (b, cb) in pairwise(zip(order, costs, strict=True)):
         if ca == cb:
             assert (a.run_order, a.index) < (b.run_order, b.index)
     free = plan_runs(load_batch_design(DESIGN), tmp_path)  # no dummy: cost = steps
-    assert expected_cost(expected_parameters(free[0])) == pytest.approx(0.03 / 1e-4)
+    assert expected_cost(expected_parameters(free[0])) == pytest.approx(0.03 / 5e-5)
     assert expected_cost(None) == 0.0
 
 

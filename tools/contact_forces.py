@@ -9,8 +9,10 @@ panels touch, after the fire time, this prints (N):
 * ``axial``: peak force along the deployment axis;
 * ``off-axis``: peak force across it;
 * ``beyond μ``: peak over time of Σ max(|F_off| − μ·|F_axial|, 0) over the panel patches on the
-  body: off-axis force that friction cannot explain, so it comes from the side walls of the
-  panels' contact boxes or from the slope of the flesh's pressure field;
+  body, μ the pair's combined friction: off-axis force that friction cannot explain. The
+  rigid panel plates push only along the axis, so it is zero for them; compliant panel boxes
+  (``--set airbag.panel_contact=compliant``) sink into soft flesh and push across the axis
+  with their side walls;
 * ``vented axial`` / ``vented off-axis``: mean (and largest) forces while the bag is vented
   (gauge pressure below 1 kPa after its peak). A vented bag is limp: any force here is a
   model artefact.
@@ -22,10 +24,10 @@ import argparse
 from collections import defaultdict
 
 import numpy as np
+from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from oopdrake.bag.membrane import PanelContact
 from oopdrake.scenario import load_scenario
 from oopdrake.simulate import advance_folded_then_fired, build_diagram
 
@@ -49,11 +51,22 @@ def main() -> None:
     X_WM = plant.CalcRelativeTransform(plant_context, plant.world_frame(),
                                        built.bag.module_frame)
     axis = np.array(X_WM.rotation().col(2))  # a copy: col() views the temporary
-    mu = PanelContact().friction
     ambient = built.gas.model.p.ambient_pressure_pa
     body_of: dict = {}
     # per step: gauge pressure, and per body [axial, |off-axis|, beyond-friction] sums
     steps: list[tuple[float, dict[str, np.ndarray]]] = []
+
+    mu_of: dict = {}
+
+    def friction(id_m, id_n) -> float:
+        """The pair's combined dynamic friction (Drake's rule, 2·μ1·μ2 / (μ1 + μ2))."""
+        key = (id_m, id_n)
+        if key not in mu_of:
+            a, b = (inspector.GetProximityProperties(g).GetProperty("material",
+                                                                     "coulomb_friction")
+                    for g in key)
+            mu_of[key] = CalcContactFrictionFromSurfaceProperties(a, b).dynamic_friction()
+        return mu_of[key]
 
     def body(geometry_id):
         if geometry_id not in body_of:
@@ -78,6 +91,7 @@ def main() -> None:
                 continue
             axial = float(F @ axis)
             off = float(np.linalg.norm(F - axial * axis))
+            mu = friction(surface.id_M(), surface.id_N())
             per_body[name] += (axial, off, max(off - mu * abs(axial), 0.0))
         gauge = built.gas.GetOutputPort("pressure_pa").Eval(gas_context)[0] - ambient
         steps.append((gauge, dict(per_body)))
@@ -93,7 +107,8 @@ def main() -> None:
         vented[int(np.argmax(gauge)):] = True
         vented &= gauge < VENTED_GAUGE_PA
     names = sorted({name for _, per_body in steps for name in per_body})
-    print(f"{args.scenario}: panel contact on the occupant, N (μ = {mu}; vented: "
+    mus = sorted({round(m, 3) for m in mu_of.values()})
+    print(f"{args.scenario}: panel contact on the occupant, N (μ = {mus}; vented: "
           f"{vented.sum()} steps with gauge < {VENTED_GAUGE_PA:g} Pa after the peak)")
     print(f"{'body':18s} {'axial':>8s} {'off-axis':>9s} {'beyond μ':>9s} "
           f"{'vented axial':>13s} {'vented off-axis mean/max':>25s}")

@@ -2,14 +2,14 @@
 
     python tools/convergence.py [--out docs/convergence.md] [--workers N] [--set FIELD=VALUE ...]
 
-Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4 (the default),
-5e-5 and 2.5e-5 s, and at the default step with 3 × 4, 6 × 8 (the default), 8 × 10 and
-10 × 13 panels. Prints (and writes as Markdown) the relative change of every reported metric
-against the finest step and against the finest grid, and for metrics with an IARV the change
-in percentage points of the IARV. Tolerances of issue 7: default settings within 5 % of the
-finest for peak rib/thorax deflection, deflection rate, Nij, neck forces and VC, within 10 %
-for HIC. ``--set`` applies a scenario override to every variant (e.g. the face tension
-``airbag.face_tension_radius_m=0.03``).
+Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4, 5e-5 (the
+default) and 2.5e-5 s, and at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
+12 × 16, 14 × 18 and 20 × 26 panels. Prints (and writes as Markdown) the relative change of
+every reported metric against the finest step and against the finest grid, and for metrics
+with an IARV the change in percentage points of the IARV. Tolerances of issue 7: default
+settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
+forces and VC, within 10 % for HIC. ``--set`` applies a scenario override to every variant
+(e.g. the face tension ``airbag.face_tension_radius_m=0.03``).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ("twg_3_3_3_2_hiii3yo", "twg_3_3_3_5_hiii6yo", "twg_3_3_3_6_sid2s")
 STEPS = (2e-4, 1e-4, 5e-5, 2.5e-5)
-DEFAULT_STEP = 1e-4
-GRIDS = ((3, 4), (6, 8), (8, 10), (10, 13))
-DEFAULT_GRID = (6, 8)
+DEFAULT_STEP = 5e-5
+GRIDS = ((3, 4), (6, 8), (10, 13), (12, 16), (14, 18), (20, 26))
+DEFAULT_GRID = (10, 13)
 #: metric → tolerance of the default settings against the finest (issue 7).
 TOLERANCES = {
     "thorax_deflection_mm": 0.05, "peak_rib_deflection_mm": 0.05,
@@ -37,45 +37,38 @@ TOLERANCES = {
 }
 
 
-#: How to read the panel-grid tables (measured with this tool, default 6 × 8).
+#: How to read the tables (measured with this tool, default 10 × 13 panels at 5e-5 s).
 PANEL_GRID_NOTE = (
-    "The panel-grid error is first order: a panel is either blocked or free, so the "
-    "occupant's outline on the bag face is resolved to one panel. The face tension (T = Δp·R,"
-    " R = 3 cm) keeps the free face from reaching into the gaps between the occupant's body "
-    "parts, so the peak pressure moves by at most 1.3 % from 6 × 8 to 10 × 13 panels, and "
-    "with it the deflections, rates, VC and Nij (within 4.1 %) and HIC (8.5 %). Without the "
-    "tension (`airbag.face_tension_radius_m=0`) free panels reached into those gaps as "
-    "fingers one panel wide, whose side walls leak, and the grid moved the 6yo's Nij by 15 %,"
-    " its HIC by 34 % and the SID-IIs HIC by 52 %. The study's 3 × 4 grid (one panel per "
-    "strap) is 40 % off on the SID-IIs rib deflection.\n\n"
-    "The neck tensions move by 5–14 % (44–127 N; at most 1.1 points of their IARVs), and they"
-    " do not converge. Refined further by hand (`oopdrake run "
-    "scenarios/twg_3_3_3_5_hiii6yo.yaml --set airbag.panel_rows=14 --set airbag.panel_cols=18"
-    " --set time_step_s=5e-5`; at 1e-4 s the 14 × 18 face tension is capped), the 6yo's "
-    "upper-neck tension is 103, 112, 120 and 142 N at 6 × 8, 8 × 10, 10 × 13 and 14 × 18 "
-    "panels (lower neck 119, 119, 127, 155 N), while its Nij (0.483, 0.475, 0.478, 0.470), "
-    "HIC (3.89, 3.78, 3.89, 3.94), thoracic deflection (2.32, 2.30, 2.31, 2.31 mm) and "
-    "absolute peak pressure (348, 346, 345, 346 kPa) converge; 10 × 13 at 5e-5 s gives 118 N,"
-    " so it is the grid, not the step. The neck tension follows the vertical force of the bag"
-    " on the torso, and that force is a contact artefact: the bag pressures (72–246 kPa above"
-    " ambient) sink the rigid 2 cm panel boxes deep into flesh of 150–500 kPa modulus (a 6 × "
-    "8 panel's contact patch on the 6yo's back is 2.5–3× its face), and their side walls and "
-    "the slope of the flesh's pressure field push across the deployment axis, which a "
-    "membrane cannot do beyond friction. `tools/contact_forces.py` measures it: on the 6yo's "
-    "lumbar 823 N across the axis against 1142 N along it, 533 N of it beyond the friction "
-    "cone, and 280 N on average still while the bag is vented (limp). The part beyond "
-    "friction grows with the grid (lumbar 533, 620, 674 N; thorax 495, 525, 696 N at 6 × 8, "
-    "10 × 13, 14 × 18), consistent with boxes that get taller for their width. Friction is "
-    "not the cause (μ = 0: 80, 88, 93 N, still rising). Measured candidate fixes, each of "
-    "which moves the results and needs a recalibration: 4× stiffer flesh (every modulus of "
-    "the dummy × 4) makes the 6yo's neck tensions converge (198, 201, 206 N) but moves the "
-    "SID-IIs rib deflection by 27 % from 6 × 8 to 10 × 13 (its arm takes 3.4–3.7 kN of the "
-    "bag's load, the ribs 0.1–0.2 kN each); with that flesh, 10 × 13 panels are within 5 % of"
-    " 14 × 18 (at 5e-5 s) on every deflection, rate, Nij and neck tension but the SID-IIs "
-    "lower neck (6.7 %), and within 10 % on HIC but the 3yo's (0.13 against 0.11); a contact "
-    "box that widens backwards at 45° removes the force of the vented bag and makes the 6yo "
-    "converge within 6 %, but triples its neck tension and leaves the SID-IIs rib deflection "
-    "(1.77 against 1.06 mm) and the 3yo's neck tension (22 %) far from converged.")
+    "Each panel meets the occupant with a rigid one-sided plate at its face, so the bag pushes "
+    "only along its axis, plus friction, as a membrane does. Until this version the contact "
+    "was a rigid 2 cm box behind each face: the bag's pressure (70–250 kPa above ambient) sank"
+    " the boxes deep into flesh of 150–500 kPa modulus, and on the 6yo's back their side walls"
+    " had 2.3–3.6 times the contact area of their faces (6 × 8 and 10 × 13 panels at 1e-4 s) "
+    "and pushed 1.9–2.6 kN across the axis; friction on those walls held the panels in the "
+    "flesh after the bag had vented (faces still pressing at 45–85 kPa), and the 6yo's "
+    "upper-neck tension rose with the grid (103, 120, 142 N at 6 × 8, 10 × 13, 14 × 18). With "
+    "plates `tools/contact_forces.py` finds no force beyond the friction cone and none after "
+    "venting, and the runs are 2.5–5 times faster.\n\n"
+    "The panel-grid error is first order on coarse grids: a panel is either blocked or free, "
+    "so the occupant's outline on the bag face is resolved to one panel. The study's 3 × 4 "
+    "grid (one panel per strap) is 56 % off on the SID-IIs rib deflection; 6 × 8 is 10 % off "
+    "on its deflection rate and 21–22 % on its neck tensions. From 10 × 13 on, every metric is"
+    " within 5 % of 20 × 26 but the 6yo's neck forces, which scatter without a trend: its "
+    "upper-neck tension is 78.7, 70.2, 72.6 and 77.3 N at 10 × 13, 12 × 16, 14 × 18 and "
+    "20 × 26 panels (lower neck 115.4, 102.1, 108.2, 111.3 N), a 12–13 % spread, while its "
+    "Nij, HIC and thoracic deflection stay within 1.6 % and its deflection rate within 4.7 %. "
+    "The peak is a 3 ms spike of the neck rebounding from 100 N of compression at 18 ms as the"
+    " bag's pressure falls, and its height depends on where the panel edges fall on the "
+    "child's back. The face tension carries nearly all of that load: without it "
+    "(`airbag.face_tension_radius_m=0`) the 6yo's neck tensions are 0–3 N and its Nij "
+    "0.19–0.21 instead of 0.39. The neck tensions also depend on the flesh modulus, an "
+    "assumption (6yo upper neck 79, 123, 155 N with all the dummy's moduli ×1, ×2, ×4).\n\n"
+    "The default step is 5e-5 s. At 1e-4 s every metric of the nominal runs would be within "
+    "5.5 % of 2.5e-5 s (HIC 7.4 %) at half the cost, but the face tension of 1.2 cm panels is "
+    "then capped at 272 kPa gauge with 18 cm straps and at 203 kPa with 14 cm ones: in the "
+    "study's sealed corner (A = 9, B = 0.14 m, C = 0) the 6yo's face was held slack for 85 ms"
+    " and its HIC came out 56 instead of 75 (VC 0.0093 against 0.0154 m/s). At 5e-5 s the cap"
+    " is above 960 kPa gauge for every strap length of the study.")
 
 
 def run(config: str, dt: float, panels: tuple[int, int], extra: tuple[str, ...] = ()) -> dict:

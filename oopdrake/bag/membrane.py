@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common import MemoryFile
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
@@ -24,6 +25,8 @@ from pydrake.geometry import (
     Box,
     CollisionFilterDeclaration,
     GeometrySet,
+    InMemoryMesh,
+    Mesh,
     ProximityProperties,
     SceneGraph,
 )
@@ -92,10 +95,10 @@ class MembraneProperties:
 
 @dataclass(frozen=True)
 class PanelContact:
-    """Contact geometry of a panel (compliant hydroelastic box behind the panel face)."""
+    """Contact geometry of a panel: a rigid plate at the face, or a compliant box behind it."""
 
-    #: Thickness of the contact box behind the face, m (assumption: thick enough for a
-    #: well-resolved pressure field, thin next to the strap length).
+    #: Thickness of the compliant contact box behind the face, m (assumption: thick enough for
+    #: a well-resolved pressure field, thin next to the strap length).
     thickness_m: float = 0.02
     #: Hydroelastic modulus, Pa (assumption: the taut fabric over gas; calibrated in the
     #: Heidelberg scenario so the gas, not the panel, sets the contact stiffness).
@@ -108,8 +111,19 @@ class PanelContact:
     relaxation_time_s: float = 0.002
     #: Coulomb friction of fabric on dummy skin or clothing (assumption: 0.4).
     friction: float = 0.4
-    #: Rigid-hydroelastic panels (the compliance is then the occupant's flesh and the gas).
+    #: Rigid-hydroelastic panels: a one-sided plate, the panel face itself (the compliance is
+    #: then the occupant's flesh and the gas). A plate pushes only along the deployment axis
+    #: (plus friction), as a membrane does; a rigid box would sink into soft flesh and push
+    #: across the axis with its side walls (docs/convergence.md).
     rigid: bool = False
+
+
+def panel_plate(width_m: float, height_m: float) -> Mesh:
+    """A one-sided square plate in the panel's x–y plane, normal +z (towards the occupant)."""
+    x, y = 0.5 * width_m, 0.5 * height_m
+    obj = (f"v {-x!r} {-y!r} 0\nv {x!r} {-y!r} 0\nv {x!r} {y!r} 0\nv {-x!r} {y!r} 0\n"
+           "f 1 2 3\nf 1 3 4\n")
+    return Mesh(InMemoryMesh(mesh_file=MemoryFile(obj, ".obj", "panel_plate.obj")))
 
 
 @dataclass
@@ -173,6 +187,7 @@ def add_bag(
         AddCompliantHydroelasticProperties(contact.resolution_hint_m,
                                            contact.hydroelastic_modulus_pa, props)
     props.AddProperty("material", "relaxation_time", contact.relaxation_time_s)
+    plate = panel_plate(a, b)
     joints: list[PrismaticJoint] = []
     ids = []
     face_color = np.array([0.95, 0.95, 0.9, 0.9])
@@ -188,9 +203,13 @@ def add_bag(
             pos_lower_limit=layout.min_depth_m))
         joint.set_default_translation(layout.initial_depth_m)
         joints.append(joint)
-        ids.append(plant.RegisterCollisionGeometry(
-            body, RigidTransform([0.0, 0.0, -0.5 * contact.thickness_m]),
-            Box(0.98 * a, 0.98 * b, contact.thickness_m), f"panel_{i}_contact", props))
+        if contact.rigid:
+            X_BG, shape = RigidTransform(), plate
+        else:
+            X_BG = RigidTransform([0.0, 0.0, -0.5 * contact.thickness_m])
+            shape = Box(0.98 * a, 0.98 * b, contact.thickness_m)
+        ids.append(plant.RegisterCollisionGeometry(body, X_BG, shape, f"panel_{i}_contact",
+                                                   props))
         plant.RegisterVisualGeometry(body, RigidTransform([0.0, 0.0, -0.001]),
                                      Box(a, b, 0.002), f"panel_{i}_face", face_color)
         # A translucent column reaching back to the module: shows the local bag depth.
