@@ -78,9 +78,9 @@ class AirbagConfig:
     vents: list[VentConfig] = field(default_factory=list)
     # Convective heat loss to the fabric, W/(m²·K) (≥ 0); 0 = adiabatic (study).
     heat_transfer_coefficient_w_per_m2k: float = 0.0
-    # Panel contact geometry: "rigid" (rigid hydroelastic: the occupant's flesh and the gas
-    # give the compliance; the default, 1.3-1.5x faster) or "compliant" (hydroelastic box with
-    # the modulus below).
+    # Panel contact geometry: "rigid" (the default: a one-sided rigid-hydroelastic plate at
+    # the face, pushing along the axis plus friction; the occupant's flesh and the gas give the
+    # compliance) or "compliant" (a hydroelastic box behind the face with the modulus below).
     panel_contact: str = "rigid"
     # Hydroelastic modulus of compliant panel contact boxes, Pa, [1e3, 1e10].
     panel_hydroelastic_modulus_pa: float = 2.0e6
