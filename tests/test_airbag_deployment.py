@@ -131,9 +131,9 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(tmp_path):
     centre (its round side across the panels, flesh-like 300 kPa) no panel pushes across the
     deployment axis beyond the friction cone. Rigid contact boxes failed this: sunk into the
     soft field, their side walls pushed sideways."""
-    from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
     from pydrake.systems.analysis import Simulator
 
+    from oopdrake.bag.membrane import combined_friction
     from oopdrake.simulate import advance_folded_then_fired, build_diagram
 
     sdf = tmp_path / "ball.sdf"
@@ -156,9 +156,7 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(tmp_path):
             ids = (s.id_M(), s.id_N())
             bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index() for g in ids]
             assert sum(b in panels for b in bodies) == 1  # a panel on the ball
-            mu = CalcContactFrictionFromSurfaceProperties(*(
-                inspector.GetProximityProperties(g).GetProperty("material", "coulomb_friction")
-                for g in ids)).dynamic_friction()
+            mu = combined_friction(inspector, *ids)
             F = info.F_Ac_W().translational()
             axial = abs(F @ axis)
             off = np.linalg.norm(F - (F @ axis) * axis)

@@ -24,10 +24,10 @@ import argparse
 from collections import defaultdict
 
 import numpy as np
-from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
+from oopdrake.bag.membrane import combined_friction
 from oopdrake.scenario import load_scenario
 from oopdrake.simulate import advance_folded_then_fired, build_diagram
 
@@ -59,13 +59,10 @@ def main() -> None:
     mu_of: dict = {}
 
     def friction(id_m, id_n) -> float:
-        """The pair's combined dynamic friction (Drake's rule, 2·μ1·μ2 / (μ1 + μ2))."""
+        """The pair's combined dynamic friction, looked up once per pair."""
         key = (id_m, id_n)
         if key not in mu_of:
-            a, b = (inspector.GetProximityProperties(g).GetProperty("material",
-                                                                     "coulomb_friction")
-                    for g in key)
-            mu_of[key] = CalcContactFrictionFromSurfaceProperties(a, b).dynamic_friction()
+            mu_of[key] = combined_friction(inspector, id_m, id_n)
         return mu_of[key]
 
     def body(geometry_id):

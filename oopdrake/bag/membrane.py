@@ -33,6 +33,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
+    CalcContactFrictionFromSurfaceProperties,
     CoulombFriction,
     ExternallyAppliedSpatialForce,
     MultibodyPlant,
@@ -124,6 +125,14 @@ def panel_plate(width_m: float, height_m: float) -> Mesh:
     obj = (f"v {-x!r} {-y!r} 0\nv {x!r} {-y!r} 0\nv {x!r} {y!r} 0\nv {-x!r} {y!r} 0\n"
            "f 1 2 3\nf 1 3 4\n")
     return Mesh(InMemoryMesh(mesh_file=MemoryFile(obj, ".obj", "panel_plate.obj")))
+
+
+def combined_friction(inspector, id_a, id_b) -> float:
+    """Dynamic friction of a contact pair, Drake's rule 2·μa·μb / (μa + μb), from the two
+    geometries' proximity properties (the panels' μ with the dummy's skin, for instance)."""
+    a, b = (inspector.GetProximityProperties(g).GetProperty("material", "coulomb_friction")
+            for g in (id_a, id_b))
+    return CalcContactFrictionFromSurfaceProperties(a, b).dynamic_friction()
 
 
 @dataclass
