@@ -63,7 +63,7 @@ def inflow_curve(scenario: Scenario) -> MassFlowCurve:
 
 
 def gas_parameters(scenario: Scenario) -> GasParameters:
-    """Gas-model parameters of a scenario (inflator of STUDY.md §2, air in the folded bag)."""
+    """Gas-model parameters of a scenario (inflator of docs/study.md §2, air in the folded bag)."""
     bag = scenario.airbag
     return GasParameters(
         inflow=inflow_curve(scenario),

@@ -1,4 +1,4 @@
-# 2³ full factorial of the study's three bag factors (STUDY.md §4) on the free (unobstructed)
+# 2³ full factorial of the study's three bag factors (docs/study.md §4) on the free (unobstructed)
 # deployment: `oopdrake doe scenarios/free_bag_doe.yaml --out results/free_bag_doe`.
 # Used by the tests and as an example of a design file (oopdrake/doe/design.py, batch.py).
 design: full_factorial

@@ -6,7 +6,7 @@ Runs ``scenarios/heidelberg.yaml`` with the occupant moved away from the wall in
 (from 2 cm; by default until a gap where the bag does not touch him), writes
 ``DIR/heidelberg_sweep.csv`` (gap_cm, contact, rib1..4_compression_pct, rib1..4_vc_mps,
 peak_chest_compression_pct, peak_vc_mps) and ``DIR/heidelberg_sweep.png`` with the Hallman et
-al. (2008) values of the stationary occupant marked (STUDY.md §7). Each gap's run folder is
+al. (2008) values of the stationary occupant marked (docs/study.md §7). Each gap's run folder is
 kept under ``DIR/runs/`` and reused when the command is run again.
 """
 

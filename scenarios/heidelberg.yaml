@@ -1,4 +1,4 @@
-# Heidelberg stationary test (STUDY.md §1, §5, §7): a seated 50th-percentile male on a
+# Heidelberg stationary test (docs/study.md §1, §5, §7): a seated 50th-percentile male on a
 # frictionless rigid seat, arms raised, the bag deploying from the wall at his left into the
 # thorax. Gap between chest and wall = −occupant.pose.xyz_m[1] (2 cm here); the sweep in
 # scenarios/heidelberg.py moves the occupant away in 2 cm steps.

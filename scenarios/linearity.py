@@ -1,4 +1,4 @@
-"""Linearity check of the study (STUDY.md §4): one-factor sweeps of the Heidelberg test.
+"""Linearity check of the study (docs/study.md §4): one-factor sweeps of the Heidelberg test.
 
     python scenarios/linearity.py [--out DIR] [--workers N]
 
@@ -22,14 +22,18 @@ from pathlib import Path
 import numpy as np
 
 SCENARIO = Path(__file__).with_name("heidelberg.yaml")
-#: factor key → (scenario field, low, high, name); study ranges (STUDY.md §4).
-FACTORS = {
-    "A": ("airbag.mass_flow_scale", 1.4, 9.0, "mass flow rate scale"),
-    "B": ("airbag.strap_length_m", 0.14, 0.50, "strap length (m)"),
-    "C": ("airbag.fabric_permeability", 0.0, 0.01, "fabric permeability"),
-}
-#: STUDY.md §4: R² of the study's straight-line fits (peak VC, rib % compression).
-STUDY_R2 = {"A": (0.91, 0.80), "B": (0.67, 0.60), "C": (0.75, 0.77)}
+#: The study's design file: the sweeps span its factor ranges (docs/study.md §4).
+DESIGN = Path(__file__).with_name("paper_doe.yaml")
+
+
+def study_factors() -> dict[str, tuple[str, float, float, str]]:
+    """factor key → (scenario field, low, high, name with unit), from the study's design."""
+    from oopdrake.doe.batch import load_batch_design
+
+    return {f.key: (f.field, f.low, f.high, f"{f.name} ({f.unit})" if f.unit else f.name)
+            for f in load_batch_design(DESIGN).factors}
+
+
 LEVELS = 5
 
 
@@ -38,7 +42,7 @@ def run_point(key: str, value: float, out: Path) -> dict:
     from oopdrake.results import read_summary
     from oopdrake.runner import run_to_folder
 
-    field = FACTORS[key][0]
+    field = study_factors()[key][0]
     folder = out / "linearity_runs" / f"{key}_{value:.6g}"
     summary = read_summary(folder)
     if summary is None or summary.get("status") != "ok":
@@ -71,7 +75,8 @@ def main(argv=None) -> int:
         print("linearity.py: error: --workers must be ≥ 1", file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
-    points = [(key, float(v)) for key, (_, lo, hi, _) in FACTORS.items()
+    factors = study_factors()
+    points = [(key, float(v)) for key, (_, lo, hi, _) in factors.items()
               for v in np.linspace(lo, hi, LEVELS)]
     from tqdm import tqdm
 
@@ -80,29 +85,31 @@ def main(argv=None) -> int:
                          total=len(points), desc="linearity", unit="run"))
     import pandas as pd
 
+    from oopdrake.doe.report import STUDY_LINEARITY_R2
+
     table = pd.DataFrame(rows)
     r2_rows = []
-    for key, (_, _, _, name) in FACTORS.items():
+    for key, (_, _, _, name) in factors.items():
         part = table[table["factor"] == key]
         r2_rows.append({
             "factor": key, "name": name,
             "r2_peak_vc": r_squared(part["level"].to_numpy(), part["peak_vc_mps"].to_numpy()),
             "r2_chest_compression": r_squared(part["level"].to_numpy(),
                                               part["peak_chest_compression_pct"].to_numpy()),
-            "study_r2_peak_vc": STUDY_R2[key][0],
-            "study_r2_rib_compression": STUDY_R2[key][1]})
+            "study_r2_peak_vc": STUDY_LINEARITY_R2[key][1],
+            "study_r2_rib_compression": STUDY_LINEARITY_R2[key][2]})
     r2 = pd.DataFrame(r2_rows)
     for frame, name in ((table, "linearity.csv"), (r2, "linearity_r2.csv")):
         tmp = out / f".{name}.tmp"
         frame.to_csv(tmp, index=False)
         os.replace(tmp, out / name)
-    plot(table, r2, out / "linearity.png")
+    plot(table, r2, factors, out / "linearity.png")
     print(r2.round(3).to_string(index=False))
     print(f"linearity: {out / 'linearity_r2.csv'}")
     return 0
 
 
-def plot(table, r2, path: Path) -> None:
+def plot(table, r2, factors: dict, path: Path) -> None:
     """Peak VC and compression against each factor, with straight-line fits and R²."""
     import matplotlib
 
@@ -110,7 +117,7 @@ def plot(table, r2, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
-    for col, (key, (_, _, _, name)) in enumerate(FACTORS.items()):
+    for col, (key, (_, _, _, name)) in enumerate(factors.items()):
         part = table[table["factor"] == key]
         row = r2[r2["factor"] == key].iloc[0]
         for r, (metric, label, ours, study) in enumerate((

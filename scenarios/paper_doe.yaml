@@ -1,4 +1,4 @@
-# The study (STUDY.md §1, §4, §5): a single-replicate 2³ full factorial over the three bag
+# The study (docs/study.md §1, §4, §5): a single-replicate 2³ full factorial over the three bag
 # factors for each of the three TWG out-of-position configurations (24 runs), as the study
 # built with MADYMO and Design-Expert. Main job:
 #   oopdrake doe scenarios/paper_doe.yaml --out results/paper

@@ -1,4 +1,4 @@
-# TWG 3.3.3.2 (STUDY.md §5): Hybrid III 3-year-old, rearward facing, kneeling on the seat
+# TWG 3.3.3.2 (docs/study.md §5): Hybrid III 3-year-old, rearward facing, kneeling on the seat
 # cushion, sternum at the leading edge of the seat back and against it, head between the seat
 # back and the side trim. The bag (seat-back outboard bolster, deploying forward) strikes the
 # front of the torso. The child settles for 0.1 s before the inflator fires.

@@ -1,4 +1,4 @@
-# TWG 3.3.3.5 (STUDY.md §5): Hybrid III 6-year-old, forward facing on a booster cushion,
+# TWG 3.3.3.5 (docs/study.md §5): Hybrid III 6-year-old, forward facing on a booster cushion,
 # pelvis and thorax at the leading edge of the seat back, left arm resting against the side
 # (door) panel, torso in the bag's path: the bag (seat-back outboard bolster, deploying
 # forward) strikes the child's back and left flank. The child settles for 0.1 s before the

@@ -1,4 +1,4 @@
-# TWG 3.3.3.6 (STUDY.md §5): SID-IIs small female, inboard facing with her back to the door,
+# TWG 3.3.3.6 (docs/study.md §5): SID-IIs small female, inboard facing with her back to the door,
 # pelvis against the door trim, the arm on the bag side stretched out of the bag's path, first
 # thoracic rib level with the top edge of the bag module. The bag (seat-back outboard bolster,
 # deploying forward) strikes her right side. She settles for 0.1 s before the inflator fires.

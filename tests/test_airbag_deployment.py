@@ -27,7 +27,7 @@ def blocked():
 
 
 def test_free_deployment_matches_the_study_bag(free):
-    """STUDY.md §3: full at ~20 ms (± 2 ms), peak 168 kPa absolute (± 10 kPa)."""
+    """docs/study.md §3: full at ~20 ms (± 2 ms), peak 168 kPa absolute (± 10 kPa)."""
     m = free.metrics
     assert free.status == "ok"
     assert m["bag_full_volume_m3"] == pytest.approx(3.44e-3, rel=1e-9)

@@ -27,16 +27,11 @@ from oopdrake.doe.analysis import (
 from oopdrake.doe.design import Factor, full_factorial
 from oopdrake.errors import UserError
 
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
+REFERENCE = Path(__file__).resolve().parents[1] / "reference"
 RUNS_CSV = REFERENCE / "sid2s_doe_runs.csv"
 EQUATIONS_CSV = REFERENCE / "sid2s_doe_equations.csv"
 STUDY_LEVELS = {"A": (1.4, 9.0), "B": (14.0, 50.0), "C": (0.0, 0.01)}
 TERMS_3 = ["A", "B", "C", "A:B", "A:C", "B:C", "A:B:C"]
-
-needs_reference = pytest.mark.skipif(
-    not (RUNS_CSV.is_file() and EQUATIONS_CSV.is_file()),
-    reason=f"study reference tables not found in {REFERENCE} (shared/ must sit beside the repo)",
-)
 
 # Montgomery, Design and Analysis of Experiments (8th ed., Wiley 2013), Example 6.2: the
 # pilot-plant filtration-rate 2^4 (A temperature, B pressure, C formaldehyde concentration,
@@ -68,8 +63,6 @@ def _coded_runs(keys: str, y: list[float]) -> tuple[pd.DataFrame, dict]:
 
 @pytest.fixture(scope="module")
 def study_runs() -> pd.DataFrame:
-    if not RUNS_CSV.is_file():
-        pytest.skip(f"study run table not found: {RUNS_CSV}")
     return pd.read_csv(RUNS_CSV)
 
 
@@ -77,8 +70,6 @@ def study_runs() -> pd.DataFrame:
 
 
 def _published() -> list[tuple[str, str, str]]:
-    if not EQUATIONS_CSV.is_file():
-        return []
     with EQUATIONS_CSV.open(newline="") as handle:
         rows = list(csv.DictReader(handle))
     out = []
@@ -102,7 +93,6 @@ ROUNDING_LIMITED = {
 }
 
 
-@needs_reference
 @pytest.mark.parametrize(("response", "term", "printed"), _published())
 def test_saturated_actual_fit_reproduces_study_equation(
     study_runs: pd.DataFrame, response: str, term: str, printed: str
@@ -128,7 +118,6 @@ def _study_fit(runs: pd.DataFrame, response: str):
     return _FITS[response]
 
 
-@needs_reference
 def test_saturated_fit_is_exact_and_has_no_undefined_numbers(study_runs: pd.DataFrame) -> None:
     result = _study_fit(study_runs, "peak_rib_mm")
     assert result.terms == TERMS_3
@@ -305,7 +294,6 @@ def test_bad_terms(terms: str, match: str) -> None:
         parse_terms(terms, "ABC")
 
 
-@needs_reference
 def test_hierarchical_reduced_model_coded_and_actual_agree(study_runs: pd.DataFrame) -> None:
     result = fit_response(study_runs, STUDY_LEVELS, "upper_rib_mm", "A+C+A:C")
     assert result.terms == ["A", "C", "A:C"] and result.residual_df == 4

@@ -12,7 +12,7 @@ from oopdrake.doe import fit_command
 from oopdrake.doe.fit_command import parse_factor
 from oopdrake.errors import UserError
 
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
+REFERENCE = Path(__file__).resolve().parents[1] / "reference"
 RUNS_CSV = REFERENCE / "sid2s_doe_runs.csv"
 STUDY_FACTORS = ["--factor", "A=1.4:9.0", "--factor", "B=14:50", "--factor", "C=0:0.01"]
 
@@ -44,8 +44,6 @@ def pilot_csv(tmp_path: Path) -> Path:
 
 
 def test_json_output_on_study_table(capsys: pytest.CaptureFixture[str]) -> None:
-    if not RUNS_CSV.is_file():
-        pytest.skip(f"study run table not found: {RUNS_CSV}")
     code = fit_command.run(_args([str(RUNS_CSV), *STUDY_FACTORS,
                                   "--response", "peak_rib_mm", "--json"]))
     assert code == 0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,6 @@ import pandas as pd
 import pytest
 
 from oopdrake.cli import main
-from oopdrake.doe.analysis import fit_response
 from oopdrake.doe.design import Factor, full_factorial
 from oopdrake.doe.report import default_responses, read_batch, write_report
 
@@ -31,6 +31,41 @@ HIC_PCT = [50.0, 85.0, 120.0, 30.0, 79.9, 100.0, 10.0, 20.0]
 def _y(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """A response with known actual-units coefficients."""
     return 10.0 + 2.0 * a - 30.0 * b + 500.0 * c + 1.5 * a * b
+
+
+#: The actual-units coefficients of _y, by term.
+ACTUAL = {"Intercept": 10.0, "A": 2.0, "B": -30.0, "C": 500.0, "A:B": 1.5, "A:C": 0.0,
+          "B:C": 0.0, "A:B:C": 0.0}
+
+
+def _coded_coefficients() -> dict[str, float]:
+    """_y in coded factors x (v = c + h·x), worked out by hand: the intercept is _y at the
+    centre, A's coefficient h_A·(2 + 1.5·c_B), B's h_B·(−30 + 1.5·c_A), C's 500·h_C, A:B's
+    1.5·h_A·h_B, and no other interaction."""
+    (ca, ha), (cb, hb), (cc, hc) = (((f.low + f.high) / 2, (f.high - f.low) / 2)
+                                    for f in FACTORS)
+    return {"Intercept": 10.0 + 2.0 * ca - 30.0 * cb + 500.0 * cc + 1.5 * ca * cb,
+            "A": ha * (2.0 + 1.5 * cb), "B": hb * (-30.0 + 1.5 * ca), "C": 500.0 * hc,
+            "A:B": 1.5 * ha * hb, "A:C": 0.0, "B:C": 0.0, "A:B:C": 0.0}
+
+
+def _parse_equation(line: str) -> dict[str, float]:
+    """``y = 15.80 + 9.424·A − 3.996·B …`` as term → coefficient (terms named like statsmodels)."""
+    body = line.strip().strip("`").split("=", 1)[1].replace("−", "-").replace(" ", "")
+    terms: dict[str, float] = {}
+    for sign, number, factors in re.findall(r"([+-]?)([0-9.]+(?:e[+-]?[0-9]+)?)((?:·[A-Z])*)",
+                                            body):
+        name = ":".join(factors.strip("·").split("·")) if factors else "Intercept"
+        terms[name] = float(sign + number)
+    return terms
+
+
+def _agree(shown: dict[str, float], known: dict[str, float]) -> bool:
+    """The shown coefficients equal the known ones to the 4 significant digits printed (and
+    the zero interactions print as round-off, below 1e-9 of the largest)."""
+    scale = max(abs(v) for v in known.values())
+    return set(shown) == set(known) and all(
+        abs(shown[t] - v) <= max(5e-4 * abs(v), 1e-9 * scale) for t, v in known.items())
 
 
 def _config(name: str, failed: str | None = None) -> pd.DataFrame:
@@ -84,12 +119,16 @@ def test_report_contents(batch_dir: Path) -> None:
     text = page.read_text(encoding="utf-8")
     md = (batch_dir / "report.md").read_text(encoding="utf-8")
 
-    # equations: coded and actual, in both documents and in equations.csv
-    ok = _config("kneel")
-    fit = fit_response(ok, LEVELS, "y")
-    for kind in ("coded", "actual"):
-        assert fit.equation(kind) in md
-        assert html.escape(fit.equation(kind)) in text
+    # equations: coded and actual, in both documents and in equations.csv, against the
+    # coefficients of _y worked out by hand (coded: substitute v = centre + half-range·x)
+    coded = _coded_coefficients()
+    for kind, known in (("actual", ACTUAL), ("coded", coded)):
+        shown = [_parse_equation(line) for line in md.splitlines()
+                 if line.strip().strip("`").startswith("y = ")]
+        assert any(_agree(eq, known) for eq in shown), (kind, shown)
+    html_lines = [html.unescape(line) for line in text.splitlines() if "y = " in line]
+    assert any(_agree(_parse_equation(line[line.index("y = "):].split("<")[0]), coded)
+               for line in html_lines)
     equations = pd.read_csv(batch_dir / "equations.csv")
     assert list(equations.columns) == ["config", "response", "term", "coded", "actual"]
     counts = equations.groupby(["config", "response"]).size()
@@ -97,11 +136,9 @@ def test_report_contents(batch_dir: Path) -> None:
     y = equations[equations["response"] == "y"].set_index("term")
     assert y.index.tolist() == [
         "Intercept", "A", "B", "C", "A:B", "A:C", "B:C", "A:B:C"]
-    expected = {"Intercept": 10.0, "A": 2.0, "B": -30.0, "C": 500.0, "A:B": 1.5, "A:C": 0.0,
-                "B:C": 0.0, "A:B:C": 0.0}
-    for term, value in expected.items():
+    for term, value in ACTUAL.items():
         assert y.loc[term, "actual"] == pytest.approx(value, abs=1e-6)
-        assert y.loc[term, "coded"] == pytest.approx(fit.coded[term])
+        assert y.loc[term, "coded"] == pytest.approx(coded[term], abs=1e-9)
 
     # figures: PNG files linked from the Markdown, the same images embedded in the HTML
     links = [part.split(")")[0] for part in md.split("](")[1:]]

@@ -142,7 +142,7 @@ def test_registry_fields_and_unknown_name() -> None:
 
 
 def test_registry_injury_constants() -> None:
-    """VC / Nij constants and IARVs come from oopdrake.injury (STUDY.md sections 6 and 8)."""
+    """VC / Nij constants and IARVs come from oopdrake.injury (docs/study.md sections 6 and 8)."""
     s3, s6, s2 = (dummies.get(n) for n in ("hiii_3yo", "hiii_6yo", "sid2s"))
     assert (s3.vc_scale_factor, s3.deformation_constant_m) == pytest.approx((1.3, 0.122))
     assert (s6.vc_scale_factor, s6.deformation_constant_m) == pytest.approx((1.3, 0.143))

@@ -182,10 +182,20 @@ def test_reference_curve_shape_bad_inputs(args):
         inf.reference_curve_shape(*args)
 
 
-def test_study_constants():
-    assert inf.INFLATOR_TEMPERATURE_K == 728.0
-    assert inf.INFLATOR_GAS is thermo.INFLATOR_GAS
-    assert inf.INFLATOR_JET_VELOCITY_M_PER_S == 508.8
+def _sound_speed_mps(temperature_k: float) -> float:
+    gas = inf.INFLATOR_GAS
+    cp = gas.cp(temperature_k)
+    return math.sqrt(cp / (cp - gas.R) * gas.R * temperature_k)
+
+
+def test_inflator_temperature_reading_makes_the_studys_sonic_jet():
+    """docs/study.md §2 prints 7280 K; we read 728 K because the study's jet (508.8 m/s) leaves a
+    choked inflator at the speed of sound: a = sqrt(k·R·T) of the inflator gas at our
+    temperature is within 1 % of it (508.4 m/s), at the printed one three times it."""
+    assert _sound_speed_mps(inf.INFLATOR_TEMPERATURE_K) == pytest.approx(
+        inf.INFLATOR_JET_VELOCITY_M_PER_S, rel=0.01)
+    assert _sound_speed_mps(10.0 * inf.INFLATOR_TEMPERATURE_K) > 2.5 * (
+        inf.INFLATOR_JET_VELOCITY_M_PER_S)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -140,8 +140,23 @@ def test_too_low_sampling_rate_is_rejected(dt_s: float, cfc: int) -> None:
         cfc_filter(np.zeros(100), dt_s, cfc)
 
 
-def test_minimum_sampling_rate_is_accepted() -> None:
-    cfc_filter(np.zeros(100), 1e-4, 1000)  # exactly 10 x CFC
+@pytest.mark.parametrize("f_hz", [100.0, 1000.0, 1650.0, 3000.0, 4000.0])
+def test_minimum_sampling_rate_is_accepted_and_filters(f_hz: float) -> None:
+    """At exactly 10 × CFC (10 kHz for CFC 1000, what a 1e-4 s step gives) the filter runs
+    and is still the J211 filter: a tone's gain is the analytic response of a prewarped
+    2-pole Butterworth run forward and backward, 1 / (1 + (tan(π·f·T) / wa)⁴) with
+    wa = tan(wd·T / 2), wd = 2π·CFC·2.0775 (0.968 at 1 kHz, −0.28 dB: inside J211's ±0.5 dB
+    flat band; 0.0038 at 4 kHz), with no phase shift; a constant passes unchanged."""
+    dt = 1e-4
+    t = np.arange(2000) * dt
+    assert np.allclose(cfc_filter(np.full(t.size, 3.0), dt, 1000), 3.0, rtol=0, atol=1e-12)
+    y = cfc_filter(np.sin(2 * np.pi * f_hz * t), dt, 1000)
+    inner = slice(200, -200)  # away from the padded ends
+    amplitude, phase = _fit_sine(y[inner], t[inner], f_hz)
+    wa = math.tan(2 * math.pi * 1000 * J211_WD_FACTOR * dt / 2)
+    expected = 1.0 / (1.0 + (math.tan(math.pi * f_hz * dt) / wa) ** 4)
+    assert amplitude == pytest.approx(expected, rel=1e-6, abs=1e-9)
+    assert abs(phase) < 1e-6
 
 
 @pytest.mark.parametrize("cfc", [0, 100, 1000.5, True, "1000"])

@@ -31,7 +31,7 @@ DUMMIES = ("hiii_3yo", "hiii_6yo", "sid2s", "human_50m")
 
 
 def test_study_table_6_values() -> None:
-    # STUDY.md §6, columns HIII 3yo / HIII 6yo / SID-IIs.
+    # docs/study.md §6, columns HIII 3yo / HIII 6yo / SID-IIs.
     rows = {
         "hic15": (570, 723, 779),
         "nij": (1.0, 1.0, 1.0),

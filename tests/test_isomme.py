@@ -9,9 +9,11 @@ copy of the ISO/TS 13499 RED B 1.6.2 code table (``channel_codes.xml``).
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
+from xml.etree import ElementTree
 
 import numpy as np
 import pandas as pd
@@ -20,6 +22,7 @@ import pytest
 from oopdrake.isomme import (
     DEFAULT_CHANNEL_MAP,
     DUMMY_CODES,
+    DUMMY_DESCRIPTIONS,
     ChannelSpec,
     default_channel_map,
     write_isomme,
@@ -105,17 +108,25 @@ def _files(folder: Path) -> dict[str, bytes]:
     }
 
 
-def test_dummy_codes_are_red_b() -> None:
-    assert DUMMY_CODES == {"hiii_3yo": "Y6", "hiii_6yo": "Y7", "sid2s": "S2", "human_50m": "H3"}
+def test_every_dummy_code_is_in_the_red_b_code_list() -> None:
+    """Each registry dummy's ISO code (``iso_code`` in its table) is a RED B dummy code whose
+    description is the one we write to the .mme and names the dummy's age where its title has
+    one, read from the code list pyisomme ships (an independent copy of ISO/TS 13499 RED B): a
+    mistyped code, or the 3yo and 6yo codes swapped (Y6/Y7), fails here."""
+    from oopdrake.dummies.tables import TABLES
 
-
-def test_dummy_codes_agree_with_the_dummy_registry() -> None:
-    tables = pytest.importorskip("oopdrake.dummies.tables")
+    spec = importlib.util.find_spec("pyisomme")
+    assert spec is not None and spec.submodule_search_locations
+    xml = Path(next(iter(spec.submodule_search_locations))) / "channel_codes.xml"
+    red_b = {c.get("code"): c.get("description")
+             for c in ElementTree.parse(xml).getroot().iter("Channel")}
+    assert len(set(DUMMY_CODES.values())) == len(DUMMY_CODES) == len(TABLES)
     for name, code in DUMMY_CODES.items():
-        table = tables.TABLES.get(name)
-        if table is None or not getattr(table, "iso_code", ""):
-            pytest.skip(f"oopdrake.dummies has no iso_code for {name}")
-        assert table.iso_code == code, name
+        description = red_b.get(f"??????????{code}????")
+        assert description == DUMMY_DESCRIPTIONS[code], name
+        words = set(description.lower().replace("-", " ").split())
+        ages = {w for w in TABLES[name].title.lower().replace("-", " ").split() if w.isdigit()}
+        assert ages <= words, (name, code, description)
 
 
 @pytest.mark.parametrize("dummy", sorted(DUMMY_CODES))

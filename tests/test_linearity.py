@@ -26,13 +26,6 @@ def test_r_squared_of_a_line_and_of_a_parabola():
     assert linearity.r_squared(x, y) == pytest.approx(0.91954, abs=1e-5)
 
 
-def test_sweep_levels_span_the_study_ranges():
-    assert linearity.FACTORS["A"][1:3] == (1.4, 9.0)
-    assert linearity.FACTORS["B"][1:3] == (0.14, 0.50)
-    assert linearity.FACTORS["C"][1:3] == (0.0, 0.01)
-    assert linearity.STUDY_R2 == {"A": (0.91, 0.80), "B": (0.67, 0.60), "C": (0.75, 0.77)}
-
-
 def test_report_shows_our_r2_beside_the_study(tmp_path):
     from oopdrake.doe.report import _linearity_rows
 

@@ -45,11 +45,12 @@ EXTREMES = [
 
 @pytest.mark.parametrize(("name", "overrides"), EXTREMES,
                          ids=[f"{n}-{i}" for i, (n, _) in enumerate(EXTREMES)])
-def test_extreme_designs_stay_physical_or_fail_loudly(name, overrides):
+def test_extreme_designs_finish_and_stay_physical(name, overrides):
+    """Every extreme here is a legal design (inflator ×20 or ×1.4, straps 5 or 80 cm, fabric
+    sealed or 5× the study's most permeable): each must finish, with a physical gas and
+    conserved mass and energy. Only the times a bag never reaches may be NaN."""
     result = run_scenario(load_scenario(f"scenarios/{name}.yaml", overrides))
-    if result.status == "failed":  # allowed, but never silently
-        assert result.reason
-        return
+    assert result.status == "ok", result.reason
     ch = result.channels
     assert np.isfinite(ch.to_numpy()).all()
     assert (ch["bag_pressure_pa"] > 0.0).all()
@@ -60,5 +61,7 @@ def test_extreme_designs_stay_physical_or_fail_loudly(name, overrides):
     # that leaks faster than it fills (A = 1.4, η = 0.05) chatters around ambient; before the
     # gas step split the steps in which its outflow switches on, it kept 1e-3.
     assert result.metrics["bag_energy_balance_rel_error"] < 1e-5
-    numbers = [v for v in result.metrics.values() if isinstance(v, float)]
-    assert all(math.isfinite(v) or math.isnan(v) for v in numbers)
+    may_be_nan = {"bag_time_to_full_s", "bag_time_to_unfolded_s"}
+    for key, value in result.metrics.items():
+        if isinstance(value, float) and key not in may_be_nan:
+            assert math.isfinite(value), key

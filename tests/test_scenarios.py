@@ -44,9 +44,9 @@ def twg_runs(tmp_path_factory):
     """The three full TWG runs through the CLI (results folders)."""
     out = tmp_path_factory.mktemp("twg")
     argv = [["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name)]
-            for name in TWG]
+            for name in (*TWG, "free_deployment")]
     with _pool() as pool:
-        assert list(pool.map(main, argv)) == [0] * len(TWG)
+        assert list(pool.map(main, argv)) == [0] * (len(TWG) + 1)
     return out
 
 
@@ -64,15 +64,28 @@ def test_twg_runs_give_finite_injury_metrics(twg_runs, name):
     assert m["nij_mode"] in ("NTE", "NTF", "NCE", "NCF")
     assert m["hic36"] >= m["hic15"] >= 0.0
     assert m["max_iarv_pct"] == max(v for k, v in m.items() if k.startswith("iarv_pct_"))
-    # The bag touched the occupant and was held back by it.
+    # The bag touched the occupant and was held back by it: when the same bag deploying free
+    # (scenarios/free_deployment.yaml, same inflator, straps and fabric) is full, the panels
+    # the occupant covers are stopped on its body a few cm from the module, so the bag in the
+    # vehicle holds at least 10 % less gas volume.
     assert m["bag_max_blocked_area_m2"] > 1e-3
-    assert m["bag_peak_volume_m3"] < 0.98 * m["bag_full_volume_m3"] * 1.05
-    # STUDY.md §3: in the vehicle the bag reaches full deployment between 20 and 35 ms.
+    free = json.loads((twg_runs / "free_deployment" / "summary.json").read_text())
+    same = ("mass_flow_scale", "strap_length_m", "fabric_permeability", "panel_rows",
+            "panel_cols", "footprint_width_m", "footprint_height_m")
+    assert all(free["parameters"]["airbag"][k] == summary["parameters"]["airbag"][k]
+               for k in same)
+    free_ch = pd.read_parquet(twg_runs / "free_deployment" / "channels.parquet")
+    t_full = free["metrics"]["bag_time_to_full_s"]
+    v_free = np.interp(t_full, free_ch["time_s"] - free["parameters"]["airbag"]["fire_time_s"],
+                       free_ch["bag_volume_m3"])
+    ch = pd.read_parquet(twg_runs / name / "channels.parquet")
+    airbag = summary["parameters"]["airbag"]
+    v_here = np.interp(t_full, ch["time_s"] - airbag["fire_time_s"], ch["bag_volume_m3"])
+    assert v_here < 0.9 * v_free, (v_here, v_free)
+    # docs/study.md §3: in the vehicle the bag reaches full deployment between 20 and 35 ms.
     assert 0.020 <= m["bag_time_to_deployed_s"] <= 0.035
     # The folded pack is held in its module while the occupant settles: every panel is at
     # its folded depth when the inflator fires (free, the pack of the SID-IIs run collapsed).
-    ch = pd.read_parquet(twg_runs / name / "channels.parquet")
-    airbag = summary["parameters"]["airbag"]
     before = ch[ch["time_s"] <= airbag["fire_time_s"] + 1e-9]
     travel = before[[c for c in ch.columns if c.startswith("panel_") and
                      c.endswith("_travel_m")]].to_numpy()
@@ -182,7 +195,7 @@ def heidelberg_sweep():
 
 
 def test_heidelberg_at_2cm_matches_hallman(heidelberg_sweep):
-    """STUDY.md §7: peak chest compression 21.8 % and peak VC 0.86 m/s, each within 10 %."""
+    """docs/study.md §7: peak chest compression 21.8 % and peak VC 0.86 m/s, each within 10 %."""
     m = heidelberg_sweep[2.0]
     assert abs(m["chest_compression_pct"] / HALLMAN_COMPRESSION_PCT - 1.0) <= 0.10
     assert abs(m["vc_mps"] / HALLMAN_VC_MPS - 1.0) <= 0.10

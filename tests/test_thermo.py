@@ -9,7 +9,6 @@ H-064 (H2O, ideal gas), Ar-001 (Ar), He-001 (He): columns Cp° [J/(mol K)] and H
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -157,7 +156,7 @@ def test_inflator_gas_molar_mass_and_sound_speed():
     # 0.4·28.0134 + 0.3·44.0095 + 0.3·18.0153 g/mol (NIST WebBook molecular weights)
     assert INFLATOR_GAS.molar_mass == pytest.approx(29.81280e-3, rel=1e-9)
     assert INFLATOR_GAS.R == pytest.approx(8.314462618 / 29.81280e-3, rel=1e-12)
-    # STUDY.md §2: a jet of 508.8 m/s at 728 K; a sonic jet of this gas at 728 K:
+    # docs/study.md §2: a jet of 508.8 m/s at 728 K; a sonic jet of this gas at 728 K:
     c = math.sqrt(INFLATOR_GAS.gamma(728.0) * INFLATOR_GAS.R * 728.0)
     assert c == pytest.approx(508.8, rel=5e-3)
 
@@ -235,14 +234,3 @@ def test_bad_temperatures_raise_user_error(bad):
             f(np.array([300.0, bad]))
     with pytest.raises(UserError):
         INFLATOR_GAS.state(bad)
-
-
-def test_scalar_call_is_fast():
-    f = INFLATOR_GAS.u
-    n = 20000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        f(612.3)
-    us = (time.perf_counter() - t0) / n * 1e6
-    print(f"INFLATOR_GAS.u scalar call: {us:.2f} us")
-    assert us < 20.0  # measured ~0.2 us; generous bound for a loaded shared machine

@@ -14,7 +14,7 @@ from oopdrake.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 FREE = str(ROOT / "scenarios" / "free_deployment.yaml")
-REFERENCE = ROOT.parent / "shared" / "reference" / "sid2s_doe_runs.csv"
+REFERENCE = ROOT / "reference" / "sid2s_doe_runs.csv"
 
 
 def _files(tmp: Path) -> dict[str, str]:
@@ -95,8 +95,6 @@ def _fill(arg: str, tmp: Path, files: dict[str, str]) -> str:
 
 @pytest.mark.parametrize(("argv", "words"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_user_error_exits_2_with_a_short_message_and_no_output(tmp_path, capsys, argv, words):
-    if "sid2s_doe_runs" in " ".join(argv) and not REFERENCE.is_file():
-        pytest.skip("shared/reference is not beside the checkout")
     files = _files(tmp_path)
     args = [_fill(a, tmp_path, files) for a in argv]
     out_dir = tmp_path / "out"

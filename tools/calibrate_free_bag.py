@@ -1,4 +1,4 @@
-"""Calibrate the reference inflator curve to the study's free bag (STUDY.md §3).
+"""Calibrate the reference inflator curve to the study's free bag (docs/study.md §3).
 
 Searches the peak and rise time of the reference curve shape (rise exponent, plateau and burn
 end fixed; the decay is the rest of the burn) so that the nominal free deployment (A = 5.2,

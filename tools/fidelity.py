@@ -6,7 +6,7 @@
 * the SID-IIs run table (TWG 3.3.3.6) beside the study's Table 5, run by run, and the main
   effects of A, B and C side by side with their signs;
 * the thorax deflection rate of every run against the stationary-cadaver range of Hallman et
-  al. 2010 (3.7-12.7 m/s, ``../shared/reference/FIDELITY.md``);
+  al. 2010 (3.7-12.7 m/s, ``docs/study.md §7``);
 * the body-region shares of the bag's axial contact impulse on the occupant
   (``bag_impulse_<region>_ns`` of every run);
 * the Heidelberg runs of the linearity sweep in the same folder (``linearity.csv``) against
@@ -24,7 +24,7 @@ import pandas as pd
 from oopdrake.dummies.regions import REGIONS
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDY_TABLE = ROOT.parent / "shared" / "reference" / "sid2s_doe_runs.csv"
+STUDY_TABLE = ROOT / "reference" / "sid2s_doe_runs.csv"
 SID2S_CONFIG = "twg_3_3_3_6_sid2s"
 #: Responses of the study's Table 5 and our column for each.
 SID2S_RESPONSES = {
@@ -170,7 +170,7 @@ def main() -> None:
     study = pd.read_csv(args.study_table)
     lines = ["# Fidelity: the model against the study and the cadavers", "",
              f"Written by `tools/fidelity.py` from `{Path(args.runs_csv).name}` "
-             f"({len(runs)} finished runs). Anchors: `../shared/reference/FIDELITY.md`.", ""]
+             f"({len(runs)} finished runs). Anchors: `docs/study.md §7`.", ""]
     linearity = Path(args.runs_csv).with_name("linearity.csv")
     for section in (sid2s_section(runs, study), rate_section(runs), loads_section(runs),
                     heidelberg_section(linearity)):

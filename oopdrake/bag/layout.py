@@ -21,9 +21,9 @@ import numpy as np
 
 from oopdrake.errors import UserError
 
-#: Full volume of the study's bag with the nominal 18 cm straps (STUDY.md §3), m³.
+#: Full volume of the study's bag with the nominal 18 cm straps (docs/study.md §3), m³.
 STUDY_FULL_VOLUME_M3 = 3.44e-3
-#: Nominal strap length of the study (STUDY.md §3), m.
+#: Nominal strap length of the study (docs/study.md §3), m.
 STUDY_NOMINAL_STRAP_M = 0.18
 #: Footprint width (module x, fore–aft in a seat), m. Assumption: a torso bag is wider than
 #: tall over its footprint; 16 cm with the height below gives the study's 3.44 L at 18 cm.

@@ -55,7 +55,7 @@ from oopdrake.errors import UserError
 class MembraneProperties:
     """Mass and strap properties of the bag fabric (SI)."""
 
-    #: Membrane thickness, m (STUDY.md §3: 0.5 mm).
+    #: Membrane thickness, m (docs/study.md §3: 0.5 mm).
     fabric_thickness_m: float = 0.5e-3
     #: Bulk density of the woven, coated fabric, kg/m³ (assumption: ~45 % of solid nylon 6,6's
     #: 1140 kg/m³ for a woven fabric → 0.25 kg/m², typical of 470–700 dtex coated bag fabric).
@@ -63,7 +63,7 @@ class MembraneProperties:
     #: Axial stiffness EA of one strap (tether), N (assumption: a 2 cm nylon tether strip with
     #: ~18 kN per unit strain, so a strap at the study's peak load of ~100 N stretches < 1 %).
     strap_axial_stiffness_n: float = 18_000.0
-    #: Number of straps in the bag (STUDY.md §3: twelve). Their stiffness is shared over the
+    #: Number of straps in the bag (docs/study.md §3: twelve). Their stiffness is shared over the
     #: panels, so the bag's total strap stiffness does not change with the panel grid.
     strap_count: int = 12
     #: Damping ratio of a stretched strap with its panel (assumption: fabric hysteresis ~0.3).

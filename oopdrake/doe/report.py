@@ -49,14 +49,19 @@ BOOKKEEPING = ("config", "label", "std_order", "run_order", "status", "reason", 
 _TEXT_COLUMNS = ("config", "label", "status", "reason", "folder")
 IARV_PREFIX = "iarv_pct_"
 MAX_IARV = "max_iarv_pct"
-#: The study flags runs reaching 80 % of an IARV (STUDY.md §6); 100 % is the IARV itself.
+#: The study flags runs reaching 80 % of an IARV (docs/study.md §6); 100 % is the IARV itself.
 FLAG_PCT = (80.0, 100.0)
 _BALANCE = re.compile(r"balance.*error")
 _NUMBER = re.compile(r"^[-+]?(\d|\.\d)|^n/a$")
 
-# STUDY.md §4: R² of straight-line fits to one-factor sweeps (Heidelberg).
-_LINEARITY = (("A mass flow rate scale", "0.91", "0.80"), ("B strap length", "0.67", "0.60"),
-              ("C fabric permeability", "0.75", "0.77"))
+# docs/study.md §4: R² of straight-line fits to one-factor sweeps (Heidelberg).
+#: The study's linearity check (docs/study.md §4): factor → (name, R² of the straight-line fit of
+#: the Heidelberg peak VC, of the rib % compression) over one-factor sweeps.
+STUDY_LINEARITY_R2: dict[str, tuple[str, float, float]] = {
+    "A": ("mass flow rate scale", 0.91, 0.80),
+    "B": ("strap length", 0.67, 0.60),
+    "C": ("fabric permeability", 0.75, 0.77),
+}
 
 
 # ----------------------------------------------------------------------------- document model
@@ -303,11 +308,13 @@ def _superscript(n: int) -> str:
 def _linearity_rows(out: Path) -> tuple[list[str], list[list[str]]]:
     """The linearity table: the study's R², and ours when ``linearity_r2.csv`` is present."""
     path = out / "linearity_r2.csv"
+    study = [(f"{key} {name}", f"{vc:.2f}", f"{comp:.2f}")
+             for key, (name, vc, comp) in STUDY_LINEARITY_R2.items()]
     if not path.is_file():
-        return (["factor", "R² peak VC", "R² rib % compression"], [list(r) for r in _LINEARITY])
+        return (["factor", "R² peak VC", "R² rib % compression"], [list(r) for r in study])
     ours = pd.read_csv(path).set_index("factor")
     rows = []
-    for name, vc, comp in _LINEARITY:
+    for name, vc, comp in study:
         key = name.split()[0]
         mine = ours.loc[key] if key in ours.index else None
         rows.append([name, vc, _num(mine["r2_peak_vc"]) if mine is not None else "n/a",
@@ -344,7 +351,7 @@ def _assumptions(factors: Sequence[Factor], meta: dict[str, Any], out: Path) -> 
              "between its levels: curvature is not estimable without centre points, and "
              "predictions between the levels (contours, surfaces) interpolate that linear-"
              "with-interactions model. The study checked the assumption with one-factor sweeps "
-             "on the Heidelberg model (STUDY.md §4, R² of straight-line fits below); treat "
+             "on the Heidelberg model (docs/study.md §4, R² of straight-line fits below); treat "
              "predictions away from the corners with the caution these R² values suggest."),
         Table(*_linearity_rows(out)),
         Para("oopdrake's values come from `python scenarios/linearity.py --out DIR` (5 levels "

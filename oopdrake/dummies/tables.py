@@ -97,7 +97,7 @@ class DummyTable:
         )
 
 
-# --- HIII 3-year-old (49 CFR 572 Subpart P); masses: NHTSA physical data, STUDY.md section 9.
+# --- HIII 3-year-old (49 CFR 572 Subpart P); masses: NHTSA physical data, docs/study.md section 9.
 # Torso 6.541 kg (with jacket) is split upper/lower in the HIII 6yo ratio 5.557 : 6.237.
 _T3 = 6.541
 HIII_3YO = DummyTable(
@@ -133,7 +133,7 @@ HIII_3YO = DummyTable(
     upper_leg_length_m=0.203,
 )
 
-# --- HIII 6-year-old (49 CFR 572 Subpart N); masses: NHTSA physical data, STUDY.md section 9.
+# --- HIII 6-year-old (49 CFR 572 Subpart N); masses: NHTSA physical data, docs/study.md section 9.
 HIII_6YO = DummyTable(
     name="hiii_6yo",
     title="Hybrid III 6-year-old child",
@@ -164,7 +164,7 @@ HIII_6YO = DummyTable(
 )
 
 # --- SID-IIs (49 CFR 572 Subpart V), 5th percentile female side impact dummy.
-# Total 44.5 kg (STUDY.md section 9: 44-45 kg; assumption within that range). Head, neck and
+# Total 44.5 kg (docs/study.md section 9: 44-45 kg; assumption within that range). Head, neck and
 # limbs from the HIII 5th female NHTSA segment table (SID-IIs uses HIII-5F-derived head and
 # limbs); the torso is the remainder, split upper/lower 55 : 45 (assumption).
 _S2_TORSO = 44.5 - 3.733 - 0.907 - 2 * (1.18 + 1.18 + 3.13 + 4.06)
@@ -202,7 +202,7 @@ SID2S = DummyTable(
     iso_code="S2",
 )
 
-# --- 50th percentile male human (Heidelberg occupant), 78.15 kg (STUDY.md section 9).
+# --- 50th percentile male human (Heidelberg occupant), 78.15 kg (docs/study.md section 9).
 # Segment split: HIII 50th male segment weights, NHTSA HIII 50th physical-data page (lb):
 # head 10.0, neck 3.4, upper torso 37.9, lower torso 50.8, upper arm 4.4, lower arm + hand
 # 5.0, upper leg 13.2, lower leg + foot 12.4 (each side); sum 172.1 lb, scaled to 78.15 kg.

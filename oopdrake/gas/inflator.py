@@ -2,7 +2,7 @@
 
 Units: time s, mass flow kg/s, mass kg, pressure Pa (absolute), volume m³, temperature K.
 
-Study constants (STUDY.md §2): inflator gas temperature 728 K (the printed "7280 K" read as
+Study constants (docs/study.md §2): inflator gas temperature 728 K (the printed "7280 K" read as
 728 K), composition N2/CO2/H2O = 0.4/0.3/0.3 by mole (``thermo.INFLATOR_GAS``), jet exit
 velocity 508.8 m/s.  The two readings are consistent: the sound speed √(γ R T) of that gas at
 728 K is 508.4 m/s with the thermo module's properties.
@@ -77,17 +77,17 @@ __all__ = [
     "reference_curve_shape",
 ]
 
-#: Inflator gas temperature, K (STUDY.md §2: printed "7280 K", read as 728 K).
+#: Inflator gas temperature, K (docs/study.md §2: printed "7280 K", read as 728 K).
 INFLATOR_TEMPERATURE_K: float = 728.0
-#: Inflator gas composition (mole fractions N2 0.4, CO2 0.3, H2O 0.3; STUDY.md §2 reading).
+#: Inflator gas composition (mole fractions N2 0.4, CO2 0.3, H2O 0.3; docs/study.md §2 reading).
 INFLATOR_GAS: Mixture = thermo.INFLATOR_GAS
 #: Jet exit velocity of the study's inflator, m/s (informational; ≈ sound speed at 728 K).
 INFLATOR_JET_VELOCITY_M_PER_S: float = 508.8
-#: Factor A of the nominal inflator (centre of the study's A range 1.4–9.0, STUDY.md §4).
+#: Factor A of the nominal inflator (centre of the study's A range 1.4–9.0, docs/study.md §4).
 NOMINAL_FACTOR_A: float = 5.2
 
 # Reference curve (A = 1), calibrated with tools/calibrate_free_bag.py to the study's bag in
-# three numbers (STUDY.md §3): the nominal free deployment (A = 5.2, B = 0.18 m, C = 0.005) is
+# three numbers (docs/study.md §3): the nominal free deployment (A = 5.2, B = 0.18 m, C = 0.005) is
 # full (95 % of 3.44 L) at 20.0 ms and peaks at 168 kPa absolute, and in the vehicle the bag
 # reaches full deployment between 20 and 35 ms. A bag held back by an occupant keeps growing as
 # long as gas comes in, so the third number bounds the burn: it ends 26 ms after firing

@@ -31,7 +31,7 @@ from oopdrake.errors import UserError
 from oopdrake.gas.inflator import MassFlowCurve
 from oopdrake.gas.thermo import Mixture
 
-#: Ambient pressure of the study (STUDY.md §2), Pa.
+#: Ambient pressure of the study (docs/study.md §2), Pa.
 AMBIENT_PRESSURE_PA = 101_300.0
 #: Ambient temperature, K (assumption: 20 °C laboratory, as in typical tank and bag tests).
 AMBIENT_TEMPERATURE_K = 293.15

@@ -583,7 +583,7 @@ class Mixture(_Piecewise):
 AIR: Mixture = Mixture.from_mole_fractions(
     {"N2": 0.7808, "O2": 0.2095, "Ar": 0.0093}, "air", normalize=True
 )
-#: Inflator gas of the study, mole fractions N2 0.4 / CO2 0.3 / H2O 0.3 (STUDY.md §2 reading).
+#: Inflator gas of the study, mole fractions N2 0.4 / CO2 0.3 / H2O 0.3 (docs/study.md §2 reading).
 INFLATOR_GAS: Mixture = Mixture.from_mole_fractions(
     {"N2": 0.4, "CO2": 0.3, "H2O": 0.3}, "inflator gas"
 )

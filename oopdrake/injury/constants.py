@@ -2,9 +2,9 @@
 
 Keys are the dummy registry names.  Sources:
 
-* VC scale factor and deformation constant: STUDY.md §8 (same values in pyisomme 1.1.0
+* VC scale factor and deformation constant: docs/study.md §8 (same values in pyisomme 1.1.0
   ``calculate/vc.py``: H3 1.3/0.229 m, S2 1.0/0.138 m, 3-/6-year-old 1.3/0.122 m, 1.3/0.143 m).
-* Nij intercepts of the children and SID-IIs: STUDY.md §6 (the TWG 2003 out-of-position
+* Nij intercepts of the children and SID-IIs: docs/study.md §6 (the TWG 2003 out-of-position
   values; the SID-IIs ones equal FMVSS 208's Hybrid III 5th-female out-of-position intercepts,
   also in pyisomme ``calculate/neck_nij.py``, dummy "HF", ``oop=True``: 3880/3880 N, 155/61 N·m).
 * Nij intercepts of the 50th male: FMVSS 208 S6.6 (49 CFR 571.208), in-position Hybrid III
@@ -12,7 +12,7 @@ Keys are the dummy registry names.  Sources:
   (pyisomme ``neck_nij.py``, dummy "H3", ``oop=False``, has the same numbers).
 * Occipital-condyle offset D in MOCy = My − D·Fx: 0.01778 m for the Hybrid III 50th male and
   5th female (FMVSS 208 S6.6; pyisomme ``calculate/neck_moc.py``: H3 and HF 0.01778 m).  The
-  Hybrid III 3- and 6-year-old values are **[reading]**: 0.01778 m is assumed (STUDY.md §8 says
+  Hybrid III 3- and 6-year-old values are **[reading]**: 0.01778 m is assumed (docs/study.md §8 says
   to check the child values in FMVSS 208; no source for a different child value could be read
   here) — verify against the dummy's upper-neck load-cell drawing before publishing Nij.
   SID-IIs uses the Hybrid III 5th-female head/neck load cell value, also **[reading]**.

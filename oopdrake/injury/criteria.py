@@ -1,8 +1,8 @@
 """Which CFC filter feeds which criterion, and one call from logged channels to all criteria.
 
-:data:`CFC_FOR_CRITERION` is the one table of filter classes (STUDY.md §8, FMVSS 208, SAE J211):
-head acceleration CFC 1000, neck forces CFC 1000, Nij inputs (Fx, Fz, My) CFC 600, thorax
-and rib deflections CFC 180, VC from the CFC 180 deflection.
+:data:`CFC_FOR_CRITERION` is the one table of filter classes (docs/study.md §8, FMVSS 208,
+SAE J211): head acceleration CFC 1000, neck forces CFC 1000, Nij inputs (Fx, Fz, My) CFC 600,
+thorax and rib deflections CFC 180, VC from the CFC 180 deflection.
 
 :func:`compute_criteria` expects ``channels``: a dict name → 1-D array of SI values, all the
 same length, sampled every ``dt_s`` seconds from the start of the event, in the SAE J211 dummy

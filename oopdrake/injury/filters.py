@@ -2,7 +2,7 @@
 
 The filter is the J211 2-pole Butterworth low-pass, run forward and then backward over the data
 (a phaseless 4-pole filter).  The coefficients are exactly the J211-1 Appendix C ones
-(STUDY.md §8)::
+(docs/study.md §8)::
 
     wd = 2·π·CFC·2.0775          wa = tan(wd·T/2)
     a0 = wa²/(1+√2·wa+wa²)        a1 = 2·a0      a2 = a0

@@ -1,7 +1,7 @@
 """Head injury criterion (HIC) and the resultant of a 3-axis acceleration.
 
 HIC = max over windows [t1, t2] with t2 − t1 ≤ max_window_s of
-(t2 − t1)·[mean resultant head-CG acceleration in g over the window]^2.5 (STUDY.md §8,
+(t2 − t1)·[mean resultant head-CG acceleration in g over the window]^2.5 (docs/study.md §8,
 FMVSS 208 S6.2).  Every window between two samples is searched, not only the widest one: the
 widest window is not always the maximum (a short spike on a long low plateau).
 """

@@ -6,14 +6,14 @@ dimensionless).
 
 Sources:
 
-* ``hiii_3yo``, ``hiii_6yo``, ``sid2s``: STUDY.md §6 (the study's TWG 2003 IARVs).  The
-  neck tension/compression row of that table is stored under ``lower_neck_*`` as STUDY.md labels
+* ``hiii_3yo``, ``hiii_6yo``, ``sid2s``: docs/study.md §6 (the study's TWG 2003 IARVs).  The
+  neck tension/compression row of that table is stored under ``lower_neck_*`` as the study labels
   it.  The same numbers are FMVSS 208's *upper*-neck peak tension/compression limits for the
   Hybrid III 3-year-old (1130/1380 N), 6-year-old (1490/1820 N) and 5th-female out-of-position
   (2070/2520 N) tests, so they are also stored under ``upper_neck_*`` — **[reading]**: these
   FMVSS values were not read from the regulation text here; check which load cell the study's
   row means.  ``sid2s`` ``peak_rib_deflection_mm`` = 34 mm is the IIHS good/acceptable border
-  quoted in STUDY.md §6.
+  quoted in docs/study.md §6.
 * ``human_50m`` (Hybrid III 50th male values): FMVSS 208 as encoded in pyisomme 1.1.0
   ``report/fmvss/fmvss_208.py`` — HIC15 700 (S6.2(b)), chest deflection 63 mm (S6.4(b)),
   Nij 1.0 (S6.6(a)), upper-neck tension 4170 N (S6.6(b)) and compression 4000 N (S6.6(c));
@@ -27,7 +27,7 @@ from collections.abc import Mapping
 
 from oopdrake.injury._validate import known_name
 
-#: The study flags a run that reaches this percentage of any IARV (STUDY.md §6).
+#: The study flags a run that reaches this percentage of any IARV (docs/study.md §6).
 IARV_FLAG_PCT = 80.0
 
 #: Every metric name that can carry an IARV.

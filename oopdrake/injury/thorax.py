@@ -1,7 +1,7 @@
 """Thorax criteria: deflection, deflection rate, viscous criterion, % compression.
 
 Sign convention: ``deflection_m`` is positive in compression (rib or sternum moving toward the
-spine), in metres, CFC 180 filtered (STUDY.md §8).  Rates use the 4th-order central difference
+spine), in metres, CFC 180 filtered (docs/study.md §8).  Rates use the 4th-order central difference
 of SAE J211 / ECE R95 (ISO 6487)::
 
     V(t) = [8·(D(t+dt) − D(t−dt)) − (D(t+2dt) − D(t−2dt))] / (12·dt)
@@ -65,7 +65,7 @@ def peak_deflection_rate(t_s: ArrayLike, deflection_m: ArrayLike) -> float:
 def chest_compression_pct(deflection_m: ArrayLike, deformation_constant_m: float) -> float:
     """Peak chest compression (%): 100·max(D)/deformation constant, 0 if D is never positive.
 
-    ``deformation_constant_m`` is the dummy's chest depth constant (m, STUDY.md §8).
+    ``deformation_constant_m`` is the dummy's chest depth constant (m, docs/study.md §8).
     """
     where = "chest_compression_pct"
     c = positive_scalar("deformation_constant_m", deformation_constant_m, where=where)
@@ -82,7 +82,7 @@ def viscous_criterion(
     """Peak viscous criterion VC = SF·V(t)·C(t) (m/s) and its time (s).
 
     C(t) = D(t)/``deformation_constant_m`` (compression ratio), V(t) = dD/dt by the 4th-order
-    central difference, SF = ``scale_factor`` (STUDY.md §8: 1.3 for the Hybrid III family,
+    central difference, SF = ``scale_factor`` (docs/study.md §8: 1.3 for the Hybrid III family,
     1.0 for SID-IIs).  The peak is the maximum of VC(t) over the samples where V is defined;
     0 (at the first such sample) if VC is never positive.
     """
