@@ -17,11 +17,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import pandas as pd
 
 from oopdrake.dummies.regions import REGIONS
+from oopdrake.gas.model import AMBIENT_PRESSURE_PA
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY_TABLE = ROOT / "reference" / "sid2s_doe_runs.csv"
@@ -155,7 +157,37 @@ def heidelberg_section(linearity_csv: Path) -> list[str]:
         lines.append(f"| {row['factor']} | {row['level']:g} | {c:.2f} | "
                      f"{100 * (c / c_ref - 1):+.1f} % | {vc:.3f} | "
                      f"{100 * (vc / vc_ref - 1):+.1f} % |")
+    strap = [at_peak_deflection(linearity_csv.with_name("linearity_runs") / f"B_{level:.6g}")
+             for level in table.loc[table["factor"] == "B", "level"]]
+    strap = [row for row in strap if row is not None]
+    if strap:
+        lines += ["", "The bag at the moment of the peak rib deflection, strap length varied "
+                  "(from each run's channels):", "",
+                  "| strap (m) | time after firing (ms) | gauge pressure (kPa) | volume (L) | "
+                  "face on the body | farthest panel (m) |", "|---|---|---|---|---|---|"]
+        lines += [f"| {r['strap_m']:g} | {r['time_ms']:.1f} | {r['gauge_kpa']:.1f} | "
+                  f"{r['volume_l']:.3f} | {100 * r['blocked']:.0f} % | {r['travel_m']:.3f} |"
+                  for r in strap]
     return lines
+
+
+def at_peak_deflection(folder: Path) -> dict[str, float] | None:
+    """Bag state at the peak rib deflection of one run folder (None without its files)."""
+    summary, channels = folder / "summary.json", folder / "channels.parquet"
+    if not (summary.is_file() and channels.is_file()):
+        return None
+    parameters = json.loads(summary.read_text())["parameters"]["airbag"]
+    ch = pd.read_parquet(channels)
+    ribs = [c for c in ch.columns if c.endswith("_deflection_m") and "rib" in c]
+    k = int(ch[ribs].max(axis=1).to_numpy().argmax())
+    travel = ch[[c for c in ch.columns if c.startswith("panel_") and c.endswith("_travel_m")]]
+    footprint = parameters["footprint_width_m"] * parameters["footprint_height_m"]
+    return {"strap_m": parameters["strap_length_m"],
+            "time_ms": 1e3 * (ch["time_s"].iloc[k] - parameters["fire_time_s"]),
+            "gauge_kpa": (ch["bag_pressure_pa"].iloc[k] - AMBIENT_PRESSURE_PA) / 1e3,
+            "volume_l": 1e3 * ch["bag_volume_m3"].iloc[k],
+            "blocked": ch["bag_blocked_area_m2"].iloc[k] / footprint,
+            "travel_m": float(travel.iloc[k].max())}
 
 
 def main() -> None:
@@ -168,10 +200,12 @@ def main() -> None:
     runs = pd.read_csv(args.runs_csv)
     runs = runs[runs["status"] == "ok"]
     study = pd.read_csv(args.study_table)
-    lines = ["# Fidelity: the model against the study and the cadavers", "",
-             f"Written by `tools/fidelity.py` from `{Path(args.runs_csv).name}` "
-             f"({len(runs)} finished runs). Anchors: `docs/study.md §7`.", ""]
     linearity = Path(args.runs_csv).with_name("linearity.csv")
+    lines = ["# Fidelity: the model against the study and the cadavers", "",
+             f"Written by `tools/fidelity.py` from a study run's `{Path(args.runs_csv).name}` "
+             f"({len(runs)} finished runs)"
+             + (" and its `linearity.csv` (`scenarios/linearity.py`, same folder)"
+                if linearity.is_file() else "") + ". Anchors: `docs/study.md` §7.", ""]
     for section in (sid2s_section(runs, study), rate_section(runs), loads_section(runs),
                     heidelberg_section(linearity)):
         if section:
