@@ -8,7 +8,6 @@ its unit and its allowed range. ``--set dotted.key=value`` overrides any field b
 
 import dataclasses
 import math
-import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,8 @@ from oopdrake.bag.layout import (
     DEFAULT_FOOTPRINT_WIDTH_M,
 )
 from oopdrake.errors import UserError
+from oopdrake.yamltext import as_number
+from oopdrake.yamltext import load as load_yaml
 
 
 @dataclass
@@ -150,15 +151,12 @@ def _field_types(schema: type) -> dict[str, typing.Any]:
     return typing.get_type_hints(schema)
 
 
-_FLOAT_TEXT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
-
-
 def _yaml11_number(hint: typing.Any, value: typing.Any) -> typing.Any:
     """YAML 1.1 reads ``1e-4`` (no dot) as a string: read it as the number it is."""
-    if hint is float and isinstance(value, str) and _FLOAT_TEXT.match(value.strip()):
-        return float(value)
+    if hint is float:
+        return as_number(value)
     if hint == list[float] and isinstance(value, list):
-        return [_yaml11_number(float, v) for v in value]
+        return [as_number(v) for v in value]
     return value
 
 
@@ -296,12 +294,7 @@ def load_scenario(path: str | Path | None = None, overrides: typing.Sequence[str
             data = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as e:
             raise UserError(f"{where}: cannot read ({e.__class__.__name__})") from e
-    try:
-        raw = yaml.safe_load(data)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f" at line {mark.line + 1}" if mark is not None else ""
-        raise UserError(f"{where}: YAML syntax error{line}") from e
+    raw = load_yaml(data, where)
     if raw is None:
         raise UserError(f"{where}: the file is empty; a scenario is a YAML mapping")
     if not isinstance(raw, dict):

@@ -57,9 +57,10 @@ import pandas as pd
 import yaml
 
 from oopdrake.atomic import write_text_atomic
-from oopdrake.doe.design import Design, Factor, _UniqueKeyLoader, load_design
+from oopdrake.doe.design import Design, Factor, load_design
 from oopdrake.errors import UserError
 from oopdrake.results import read_summary
+from oopdrake.yamltext import UniqueKeyLoader, number_text
 
 __all__ = [
     "BatchDesign",
@@ -123,7 +124,7 @@ def load_batch_design(path: str | Path) -> BatchDesign:
 
     path = Path(path)
     try:
-        raw = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506
+        raw = yaml.load(path.read_text(encoding="utf-8"), Loader=UniqueKeyLoader)  # noqa: S506
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         raw = None  # load_design reports the problem in its own words
     if not isinstance(raw, dict) or "overrides" not in raw:
@@ -154,22 +155,6 @@ def load_batch_design(path: str | Path) -> BatchDesign:
 
 
 # ----------------------------------------------------------------------------- planning
-
-
-def _yaml_number(value: float) -> str:
-    """A level as YAML text that reads back as the same number (``1.0e-05``, not ``1e-05``)."""
-    value = float(value)
-    if value.is_integer() and abs(value) < 1e15:
-        return str(int(value))
-    text = repr(value)
-    if "e" in text:
-        mantissa, exponent = text.split("e")
-        if "." not in mantissa:
-            mantissa += ".0"
-        if exponent[0] not in "+-":
-            exponent = "+" + exponent
-        text = f"{mantissa}e{exponent}"
-    return text
 
 
 def _level(factor: Factor, coded: float) -> float:
@@ -242,7 +227,7 @@ def plan_runs(batch: BatchDesign, out_dir: str | Path) -> list[RunSpec]:
             levels = {f.key: _level(f, float(getattr(row, f"{f.key}_coded")))
                       for f in design.factors}
             assignments = tuple(
-                f"{f.field}={_yaml_number(levels[f.key])}" for f in design.factors
+                f"{f.field}={number_text(levels[f.key])}" for f in design.factors
             )
             specs.append(RunSpec(
                 index=len(specs), config=name, scenario=Path(config).resolve(), label=label,
@@ -263,7 +248,7 @@ def validate_configurations(batch: BatchDesign) -> None:
         corners["centre"] = [f.center for f in design.factors]
     for config in design.configurations:
         for corner, values in corners.items():
-            sets = [f"{f.field}={_yaml_number(v)}" for f, v in zip(design.factors, values,
+            sets = [f"{f.field}={number_text(v)}" for f, v in zip(design.factors, values,
                                                                     strict=True)]
             try:
                 load_scenario(config, [*batch.overrides, *sets])

@@ -30,9 +30,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from oopdrake.errors import UserError
+from oopdrake.yamltext import as_number
+from oopdrake.yamltext import load as load_yaml
 
 __all__ = [
     "DESIGN_TYPES",
@@ -225,39 +226,6 @@ class Design:
 # ----------------------------------------------------------------------------- YAML loading
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate mapping keys instead of keeping the last one."""
-
-
-def _construct_unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            duplicate = key in seen
-        except TypeError:  # unhashable key: let the default constructor report it
-            break
-        if duplicate:
-            mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node, deep=True)
-
-
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping
-)
-
-
-def _yaml_error_text(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-    return f"YAML syntax error{where}: {problem}"
-
-
 def _number(path: Path, where: str, value: Any) -> float:
     """A finite float from a YAML number or numeric string, else UserError."""
     if isinstance(value, bool) or value is None:
@@ -265,12 +233,9 @@ def _number(path: Path, where: str, value: Any) -> float:
     if isinstance(value, int | float):
         number = float(value)
     elif isinstance(value, str):
-        try:
-            number = float(value.strip())
-        except ValueError:
-            raise UserError(
-                f"{path}: {where} = {value!r} is not a number; give a finite number"
-            ) from None
+        number = as_number(value)
+        if isinstance(number, str):
+            raise UserError(f"{path}: {where} = {value!r} is not a number; give a finite number")
     else:
         raise UserError(
             f"{path}: {where} is a {type(value).__name__}; give a finite number"
@@ -297,10 +262,7 @@ def _read_yaml(path: Path) -> Any:
         raise UserError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
         raise UserError(f"{path}: cannot read the design file ({exc.strerror or exc})") from None
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: {_yaml_error_text(exc)}") from None
+    return load_yaml(text, str(path))
 
 
 def _parse_factor(
