@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from oopdrake.bag.layout import FULL_VOLUME_FRACTION  # noqa: E402
+
 
 def plot_bag(channels: pd.DataFrame, path: Path, full_volume_m3: float | None = None) -> Path:
     """Bag pressure, volume, temperature and mass flows against time."""
@@ -23,7 +25,8 @@ def plot_bag(channels: pd.DataFrame, path: Path, full_volume_m3: float | None = 
     ax.plot(t_ms, channels["bag_volume_m3"] * 1e3, label="volume")
     if full_volume_m3:
         ax.axhline(full_volume_m3 * 1e3, ls="--", c="k", lw=0.8, label="full (straps taut)")
-        ax.axhline(0.95 * full_volume_m3 * 1e3, ls=":", c="k", lw=0.8, label="95 % of full")
+        ax.axhline(FULL_VOLUME_FRACTION * full_volume_m3 * 1e3, ls=":", c="k", lw=0.8,
+                   label=f"{100 * FULL_VOLUME_FRACTION:.0f} % of full")
     ax.set_ylabel("volume (L)")
     ax.set_title("bag volume")
     ax.legend(loc="lower right", fontsize=8)

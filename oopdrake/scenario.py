@@ -20,7 +20,9 @@ from oopdrake.bag.layout import (
     DEFAULT_FACE_TENSION_RADIUS_M,
     DEFAULT_FOOTPRINT_HEIGHT_M,
     DEFAULT_FOOTPRINT_WIDTH_M,
+    BagLayout,
 )
+from oopdrake.bag.membrane import PanelContact
 from oopdrake.errors import UserError
 from oopdrake.yamltext import as_number
 from oopdrake.yamltext import load as load_yaml
@@ -64,8 +66,8 @@ class AirbagConfig:
     # Panel grid on the module face: rows along module y, columns along module x (≥ 1 each).
     # 10 × 13 gives square 1.2 cm panels on the study's footprint; the study's twelve straps
     # are shared over them. Coarser grids overstate neck loads (docs/convergence.md).
-    panel_rows: int = 10
-    panel_cols: int = 13
+    panel_rows: int = BagLayout.rows
+    panel_cols: int = BagLayout.cols
     # Footprint of the bag on the module face, m (module x and y).
     footprint_width_m: float = DEFAULT_FOOTPRINT_WIDTH_M
     footprint_height_m: float = DEFAULT_FOOTPRINT_HEIGHT_M
@@ -82,9 +84,9 @@ class AirbagConfig:
     # Panel contact geometry: "rigid" (the default: a one-sided rigid-hydroelastic plate at
     # the face, pushing along the axis plus friction; the occupant's flesh and the gas give the
     # compliance) or "compliant" (a hydroelastic box behind the face with the modulus below).
-    panel_contact: str = "rigid"
+    panel_contact: str = "rigid" if PanelContact.rigid else "compliant"
     # Hydroelastic modulus of compliant panel contact boxes, Pa, [1e3, 1e10].
-    panel_hydroelastic_modulus_pa: float = 2.0e6
+    panel_hydroelastic_modulus_pa: float = PanelContact.hydroelastic_modulus_pa
     # Radius of curvature R of the pressurised face, m, [0, 1]: the face between panels
     # carries the Laplace tension T = Δp·R, so a free span of the face curves with radius R on
     # any panel grid. 0 = no tension (panels independent, as pistons).

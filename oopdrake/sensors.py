@@ -39,8 +39,8 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 from pydrake.systems.primitives import VectorLogSink
 
 from oopdrake.dummies import DummySpec
+from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
 
-G_MPS2 = 9.80665
 #: Rotation from a Drake link frame (x fwd, y left, z up) to SAE J211 axes (x fwd, y right, z down).
 _J211 = np.array([1.0, -1.0, -1.0])
 _NECK = ("fx_n", "fy_n", "fz_n", "mx_nm", "my_nm", "mz_nm")

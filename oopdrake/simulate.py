@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -21,7 +20,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from oopdrake.bag.layout import BagLayout
+from oopdrake.bag.layout import FULL_VOLUME_FRACTION, BagLayout
 from oopdrake.bag.membrane import (
     BagGeometry,
     BagHandles,
@@ -31,6 +30,7 @@ from oopdrake.bag.membrane import (
     add_bag,
 )
 from oopdrake.bag.occupant_load import BagLoadOnOccupant, load_metrics
+from oopdrake.dummies import PACKAGE_XML
 from oopdrake.errors import UserError
 from oopdrake.gas import thermo
 from oopdrake.gas.airbag import LOG_CHANNELS as GAS_CHANNELS
@@ -45,9 +45,6 @@ from oopdrake.occupant import (
     sensor_channels,
 )
 from oopdrake.scenario import Pose, Scenario
-
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-PACKAGE_XML = MODELS_DIR / "package.xml"
 
 
 def pose_to_transform(pose: Pose) -> RigidTransform:
@@ -269,8 +266,8 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
     t = channels["time_s"].to_numpy()
     v = channels["bag_volume_m3"].to_numpy()
     p = channels["bag_pressure_pa"].to_numpy()
-    reached = np.nonzero(v >= 0.95 * full)[0]
-    deployed = np.nonzero(v >= 0.95 * np.max(v))[0]
+    reached = np.nonzero(v >= FULL_VOLUME_FRACTION * full)[0]
+    deployed = np.nonzero(v >= FULL_VOLUME_FRACTION * np.max(v))[0]
     unfolded = np.nonzero(channels["bag_unfolded_fraction"].to_numpy() >= 1.0)[0]
     model = built.gas.model
     return {

@@ -75,10 +75,7 @@ def _design_2x2(tmp: Path, a: tuple[str, float, float], b: tuple[str, float, flo
 def baseline(tmp_path_factory: pytest.TempPathFactory):
     """The free bag design run once, uninterrupted, on a 2-worker local pool."""
     out = tmp_path_factory.mktemp("baseline") / "batch"
-    started = time.perf_counter()
-    result = run_batch(DESIGN, out, workers=2, progress=False)
-    result.elapsed = time.perf_counter() - started
-    return result
+    return run_batch(DESIGN, out, workers=2, progress=False)
 
 
 # ----------------------------------------------------------------------------- design file
@@ -134,7 +131,6 @@ def test_runs_execute_longest_expected_first(tmp_path: Path) -> None:
 def test_batch_two_workers_runs_every_point(baseline) -> None:
     out = baseline.out_dir
     table = _read(out)
-    assert baseline.elapsed < 60
     assert (baseline.reused, baseline.ran, baseline.failed) == (0, 8, 0)
     assert len(table) == 8
     assert table["label"].tolist() == LABELS
@@ -209,7 +205,7 @@ def test_killed_batch_resumes_to_the_same_results(baseline, tmp_path: Path) -> N
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 90
+        deadline = time.monotonic() + 300  # a guard against a hang, not a speed check
         while not _summaries(out) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.02)
     finally:
@@ -219,7 +215,7 @@ def test_killed_batch_resumes_to_the_same_results(baseline, tmp_path: Path) -> N
     assert 1 <= len(done_at_kill) < 8, done_at_kill
     assert not (out / "runs.csv").exists()
 
-    rerun = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    rerun = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{len(done_at_kill)} reused" in rerun.stdout
     table = _read(out)

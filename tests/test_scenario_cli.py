@@ -88,7 +88,7 @@ def test_layout_and_curve_reject_bad_parameters():
 
 
 def test_layout_geometry_of_the_study_bag():
-    layout = BagLayout()
+    layout = BagLayout(rows=3, cols=4)  # one panel per strap, as the study's twelve
     assert layout.full_volume_m3 == pytest.approx(3.44e-3, rel=1e-12)
     assert layout.n_panels == 12
     q = [0.1] * 12

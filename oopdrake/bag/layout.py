@@ -21,6 +21,8 @@ import numpy as np
 
 from oopdrake.errors import UserError
 
+#: A bag counts as full once its volume reaches this fraction of its full (straps taut) volume.
+FULL_VOLUME_FRACTION = 0.95
 #: Full volume of the study's bag with the nominal 18 cm straps (docs/study.md §3), m³.
 STUDY_FULL_VOLUME_M3 = 3.44e-3
 #: Nominal strap length of the study (docs/study.md §3), m.
@@ -41,8 +43,9 @@ DEFAULT_FACE_TENSION_RADIUS_M = 0.03
 class BagLayout:
     """Panel grid and strap geometry of one bag (lengths in m)."""
 
-    rows: int = 3
-    cols: int = 4
+    #: Panel grid (the scenario's default: square 1.2 cm panels on the study's footprint).
+    rows: int = 10
+    cols: int = 13
     width_m: float = DEFAULT_FOOTPRINT_WIDTH_M
     height_m: float = DEFAULT_FOOTPRINT_HEIGHT_M
     strap_length_m: float = STUDY_NOMINAL_STRAP_M

@@ -116,7 +116,7 @@ class PanelContact:
     #: then the occupant's flesh and the gas). A plate pushes only along the deployment axis
     #: (plus friction), as a membrane does; a rigid box would sink into soft flesh and push
     #: across the axis with its side walls (docs/convergence.md).
-    rigid: bool = False
+    rigid: bool = True
 
 
 def panel_plate(width_m: float, height_m: float) -> Mesh:

@@ -39,18 +39,19 @@ import pandas as pd
 
 from oopdrake.atomic import write_text_atomic
 from oopdrake.doe.analysis import FitResult, fit_response
+from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
 from oopdrake.errors import UserError
+from oopdrake.injury.iarv import IARV_FLAG_PCT
 
 __all__ = ["default_responses", "metric_columns", "read_batch", "write_report"]
 
-BOOKKEEPING = ("config", "label", "std_order", "run_order", "status", "reason", "folder",
-               "point_type")
+BOOKKEEPING = (*LEAD_COLUMNS, *STATUS_COLUMNS, "point_type")
 _TEXT_COLUMNS = ("config", "label", "status", "reason", "folder")
 IARV_PREFIX = "iarv_pct_"
 MAX_IARV = "max_iarv_pct"
-#: The study flags runs reaching 80 % of an IARV (docs/study.md §6); 100 % is the IARV itself.
-FLAG_PCT = (80.0, 100.0)
+#: The study flags runs reaching IARV_FLAG_PCT of an IARV (docs/study.md §6); 100 % is the IARV.
+FLAG_PCT = (IARV_FLAG_PCT, 100.0)
 _BALANCE = re.compile(r"balance.*error")
 _NUMBER = re.compile(r"^[-+]?(\d|\.\d)|^n/a$")
 

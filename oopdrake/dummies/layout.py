@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from oopdrake.dummies.tables import G_MPS2, LINK_INERTIA_KGM2, LINK_MASS_KG, DummyTable
+from oopdrake.dummies.tables import LINK_INERTIA_KGM2, LINK_MASS_KG, DummyTable
+from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
 
 Vec3 = tuple[float, float, float]
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from oopdrake.dummies import add_dummy, get
+from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
+from oopdrake.injury.filters import cfc_filter
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,7 @@ CORRIDORS: dict[str, PendulumCorridor] = {
     # Thorax without arm: the probe (13.97 kg) at 4.3 m/s on the middle rib, the arm raised;
     # the corridor is on the probe's deceleration, 14-18 g, i.e. 1918-2466 N at 13.97 kg.
     "sid2s": PendulumCorridor(13.97, 0.1207, 4.3, "rib_middle", (0.039, 0.045),
-                              (13.97 * 14 * 9.80665, 13.97 * 18 * 9.80665),
+                              (13.97 * 14 * G_MPS2, 13.97 * 18 * G_MPS2),
                               "49 CFR 572.196 (Subpart V), probe 572.200(a) / 572.137(a)",
                               (("rib_upper", (0.032, 0.040)), ("rib_lower", (0.035, 0.043))),
                               (("shoulder_flex_joint_l", -170.0),)),
@@ -49,32 +51,6 @@ CORRIDORS: dict[str, PendulumCorridor] = {
                                   "lateral pendulum 23.4 kg (Viano 1989 style); no corridor "
                                   "asserted"),
 }
-
-
-def cfc_filter(x: np.ndarray, dt_s: float, cfc: float) -> np.ndarray:
-    """SAE J211-1 Appendix C channel filter (2-pole Butterworth, forward then backward).
-
-    Local copy so the qualification test does not depend on ``oopdrake.injury``.
-    """
-    wd = 2.0 * np.pi * cfc * 2.0775
-    wa = np.tan(wd * dt_s / 2.0)
-    den = 1.0 + np.sqrt(2.0) * wa + wa * wa
-    a0 = wa * wa / den
-    a1, a2 = 2.0 * a0, a0
-    b1 = -2.0 * (wa * wa - 1.0) / den
-    b2 = (-1.0 + np.sqrt(2.0) * wa - wa * wa) / den
-
-    def one_pass(u: np.ndarray) -> np.ndarray:
-        y = np.zeros_like(u)
-        for i in range(len(u)):
-            y[i] = a0 * u[i]
-            if i >= 1:
-                y[i] += a1 * u[i - 1] + b1 * y[i - 1]
-            if i >= 2:
-                y[i] += a2 * u[i - 2] + b2 * y[i - 2]
-        return y
-
-    return one_pass(one_pass(np.asarray(x, dtype=float))[::-1])[::-1]
 
 
 @dataclass(frozen=True)
@@ -177,7 +153,7 @@ def run_thorax_pendulum(
     log = probe_log.FindLog(ctx)
     t, keep = np.unique(log.sample_times(), return_index=True)  # drop repeated t = 0
     v = log.data()[1][keep]
-    force = cfc_filter(-cor.probe_mass_kg * np.gradient(v, t), time_step_s, 180.0)
+    force = cfc_filter(-cor.probe_mass_kg * np.gradient(v, t), time_step_s, 180)
     _, data = sensors.data(ctx)
     d = data[f"{cor.channel}_deflection_m"][keep]
     i_peak = int(np.argmax(d))

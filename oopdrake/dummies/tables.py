@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-G_MPS2 = 9.80665
 #: Mass of each intermediate (virtual) link of a revolute chain, booked against its segment.
 LINK_MASS_KG = 0.001
 #: Principal moment of inertia of an intermediate link (assumption: tiny but non-zero).
