@@ -17,6 +17,12 @@ from oopdrake.dummies import add_dummy, get
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
 from oopdrake.injury.filters import cfc_filter
 
+#: Clearance between the probe face and the nominal chest surface at the start, m: the flesh
+#: and jacket stand proud of the nominal surface, and a probe that starts inside them decelerates
+#: from the first step (a spike of 1.0 kN on the 3yo, 2.0 kN on the 6yo). From this distance the
+#: probe flies free for a few ms and the force rises from zero, as a pendulum's does.
+GAP_M = 0.02
+
 
 @dataclass(frozen=True)
 class PendulumCorridor:
@@ -33,13 +39,19 @@ class PendulumCorridor:
     other_deflections_m: tuple[tuple[str, tuple[float, float]], ...] = ()
     #: Posed joint angles, deg (the struck-side arm raised for a "without arm" test).
     posture_deg: tuple[tuple[str, float], ...] = ()
+    #: The Hybrid III family's wording: "within this specified compression corridor, the peak
+    #: force ... shall be" — the force window applies while the deflection is inside its
+    #: window, not to the inertial spike at first contact. False: the peak of the whole trace.
+    force_within_deflection_corridor: bool = False
 
 
 CORRIDORS: dict[str, PendulumCorridor] = {
     "hiii_3yo": PendulumCorridor(1.70, 0.0762, 6.0, "sternum", (0.032, 0.038), (680.0, 810.0),
-                                 "49 CFR 572.144(b) (Subpart P), probe 572.146(a)"),
+                                 "49 CFR 572.144(b) (Subpart P), probe 572.146(a)",
+                                 force_within_deflection_corridor=True),
     "hiii_6yo": PendulumCorridor(2.86, 0.0762, 6.71, "sternum", (0.038, 0.046), (1150.0, 1380.0),
-                                 "49 CFR 572.124(b) (Subpart N), probe 572.127(a)"),
+                                 "49 CFR 572.124(b) (Subpart N), probe 572.127(a)",
+                                 force_within_deflection_corridor=True),
     # Thorax without arm: the probe (13.97 kg) at 4.3 m/s on the middle rib, the arm raised;
     # the corridor is on the probe's deceleration, 14-18 g, i.e. 1918-2466 N at 13.97 kg.
     "sid2s": PendulumCorridor(13.97, 0.1207, 4.3, "rib_middle", (0.039, 0.045),
@@ -64,6 +76,16 @@ class PendulumResult:
     corridor: PendulumCorridor
     #: Peak deflection of each of ``corridor.other_deflections_m``'s channels, m.
     other_peak_deflections_m: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def corridor_force_n(self) -> float:
+        """The force the corridor judges, N: the peak while the deflection is inside its
+        window where the regulation says so (NaN if it never is), else the overall peak."""
+        window = self.corridor.deflection_m
+        if not (self.corridor.force_within_deflection_corridor and window):
+            return self.peak_force_n
+        inside = (self.deflection_m >= window[0]) & (self.deflection_m <= window[1])
+        return float(self.force_n[inside].max()) if inside.any() else float("nan")
 
 
 def run_thorax_pendulum(
@@ -121,7 +143,7 @@ def run_thorax_pendulum(
                                     Box(0.8 * h, 1.0, 0.5), "bench", rigid(0.3))
     z0 = 0.08 * h + 0.002
     z_hit = z0 + next(c.z_frac for c in table.channels if c.channel == cor.channel) * h
-    length, radius, gap = 0.1, 0.5 * cor.probe_diameter_m, 0.002
+    length, radius, gap = 0.1, 0.5 * cor.probe_diameter_m, GAP_M
     if spec.deflection_axis == "lateral":  # left side, moving towards -y
         surface = np.array([0.0, 0.5 * table.chest_width_m, z_hit])
         R = RotationMatrix.MakeXRotation(np.pi / 2)  # probe z axis -> world -y
@@ -149,7 +171,7 @@ def run_thorax_pendulum(
     pc = plant.GetMyContextFromRoot(ctx)
     plant.SetFreeBodyPose(pc, plant.GetBodyByName("pelvis", model), RigidTransform([0, 0, z0]))
     slide.set_translation_rate(pc, cor.speed_mps)
-    Simulator(diagram, ctx).AdvanceTo(duration_s)
+    Simulator(diagram, ctx).AdvanceTo(duration_s + gap / cor.speed_mps)
     log = probe_log.FindLog(ctx)
     t, keep = np.unique(log.sample_times(), return_index=True)  # drop repeated t = 0
     v = log.data()[1][keep]
