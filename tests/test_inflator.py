@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import quad, solve_ivp
 
@@ -337,3 +338,36 @@ def test_tank_test_bad_inputs(inflator_into_air):
         inf.mass_flow_from_tank_test(T_S, p, V_TANK, g, 0.0)
     with pytest.raises(UserError):
         inf.mass_flow_constant_properties(T_S, p, V_TANK, g, 728.0, gamma=0.9)
+
+
+def _tank_tool():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "tank_test.py"
+    spec = importlib.util.spec_from_file_location("tank_test", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_tank_test_tool_turns_a_trace_into_the_known_flow(inflator_into_air, tmp_path, capsys):
+    """tools/tank_test.py on the tank trace of a known 4.5 g sin² inflator (the forward model
+    above) writes its mass flow and places it on factor A by gas mass."""
+    p, _, _ = inflator_into_air
+    trace = tmp_path / "tank.csv"
+    pd.DataFrame({"time_s": T_S, "pressure_pa": p}).to_csv(trace, index=False)
+    assert _tank_tool().main([str(trace), "--tank-volume-m3", str(V_TANK)]) == 0
+    curve = pd.read_csv(tmp_path / "tank_mdot.csv")
+    np.testing.assert_allclose(curve["mdot_kg_per_s"], KNOWN, rtol=0, atol=1e-5 * PEAK)
+    a = M_TOTAL / inf.reference_curve().total_mass()
+    assert f"factor A with the same gas mass: {a:.3g}" in capsys.readouterr().out
+
+
+def test_tank_test_tool_bad_trace_is_one_line_and_writes_nothing(tmp_path, capsys):
+    trace = tmp_path / "gauge.csv"
+    pd.DataFrame({"time_s": [0.0, 0.001], "p_kpa": [0.0, 50.0]}).to_csv(trace, index=False)
+    assert _tank_tool().main([str(trace)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "pressure_pa" in err and "gauge.csv" in err
+    assert not (tmp_path / "gauge_mdot.csv").exists()
