@@ -78,7 +78,18 @@ def build_parser() -> argparse.ArgumentParser:
     fit_command.configure_parser(fit)
     fit.set_defaults(func=fit_command.run)
     doe_commands.register(sub)  # doe, report
+    schema = sub.add_parser("schema", help="print every scenario field, its default and range "
+                                           "(Markdown)")
+    schema.set_defaults(func=_schema_command)
     return parser
+
+
+def _schema_command(args: argparse.Namespace) -> int:
+    """Print the scenario schema (the table in docs/scenario.md)."""
+    from oopdrake.scenario import schema_markdown
+
+    print(schema_markdown(), end="")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

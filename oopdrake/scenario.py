@@ -1,8 +1,11 @@
 """Scenario files: the typed YAML schema of one run, and loading it with overrides.
 
 A scenario is a YAML mapping read into :class:`Scenario` with
-``pydrake.common.yaml.yaml_load_typed``. Every field has a comment above it saying what it is,
-its unit and its allowed range. ``--set dotted.key=value`` overrides any field before loading.
+``pydrake.common.yaml.yaml_load_typed``. Every field has a comment above it saying what it is
+and its unit; a numeric field's allowed range (:func:`ranged`) or a string field's choices
+(:func:`chosen`) are written once, on the field, and :func:`validate` (the check and its
+message) and :func:`schema_markdown` (``oopdrake schema``, ``docs/scenario.md``) read them from
+there. ``--set dotted.key=value`` overrides any field before loading.
 """
 
 
@@ -28,6 +31,38 @@ from oopdrake.yamltext import as_number
 from oopdrake.yamltext import load as load_yaml
 
 
+@dataclass(frozen=True)
+class Range:
+    """The allowed values of a numeric field: [low, high], or (low, high] when low is open."""
+
+    low: float
+    high: float
+    low_open: bool = False
+
+    def contains(self, value: typing.Any) -> bool:
+        """Whether ``value`` is a finite number inside the range."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        return math.isfinite(value) and above and value <= self.high
+
+    def __str__(self) -> str:
+        high = "∞)" if math.isinf(self.high) else f"{self.high:g}]"
+        return f"{'(' if self.low_open else '['}{self.low:g}, {high}"
+
+
+def ranged(default: float, low: float, high: float, low_open: bool = False) -> typing.Any:
+    """A dataclass field whose allowed range is checked by :func:`validate` and listed by
+    :func:`schema_markdown` (the one place the range is written)."""
+    return field(default=default, metadata={"range": Range(low, high, low_open)})
+
+
+def chosen(default: str, *choices: str) -> typing.Any:
+    """A string field that must be one of ``choices`` (``default`` first)."""
+    return field(default=default, metadata={"choices": (default, *[c for c in choices
+                                                                     if c != default])})
+
+
 @dataclass
 class Pose:
     """A rigid pose: translation (m) and roll-pitch-yaw (degrees, extrinsic X-Y-Z)."""
@@ -42,55 +77,56 @@ class Pose:
 class VentConfig:
     """A discrete vent hole with the isentropic orifice law."""
 
-    # Vent area in m² (≥ 0).
-    area_m2: float = 0.0
-    # Discharge coefficient, (0, 1].
-    discharge_coefficient: float = 0.65
+    # Vent area in m².
+    area_m2: float = ranged(0.0, 0.0, math.inf)
+    # Discharge coefficient.
+    discharge_coefficient: float = ranged(0.65, 0.0, 1.0, low_open=True)
 
 
 @dataclass
 class AirbagConfig:
     """The bag: inflator, fabric, straps, panel membrane and where the module sits."""
 
-    # Factor A: scale on the reference inflator mass-flow curve (study range 1.4–9.0;
-    # allowed (0, 50]). 5.2 is the study's nominal inflator.
-    mass_flow_scale: float = 5.2
-    # Factor B: strap length = maximum inflated depth, m (study range 0.14–0.50;
-    # allowed [0.02, 1.0]).
-    strap_length_m: float = 0.18
-    # Factor C: fabric permeability = free-area ratio η of the fabric (study range 0–0.01;
-    # allowed [0, 1]).
-    fabric_permeability: float = 0.005
-    # Time the inflator fires, s (≥ 0); before it, the folded bag just sits.
-    fire_time_s: float = 0.0
-    # Panel grid on the module face: rows along module y, columns along module x (≥ 1 each).
+    # Factor A: scale on the reference inflator mass-flow curve (study range 1.4–9.0).
+    # 5.2 is the study's nominal inflator.
+    mass_flow_scale: float = ranged(5.2, 0.0, 50.0, low_open=True)
+    # Factor B: strap length = maximum inflated depth, m (study range 0.14–0.50).
+    strap_length_m: float = ranged(0.18, 0.02, 1.0)
+    # Factor C: fabric permeability = free-area ratio η of the fabric (study range 0–0.01).
+    fabric_permeability: float = ranged(0.005, 0.0, 1.0)
+    # Time the inflator fires, s; before it, the folded bag just sits.
+    fire_time_s: float = ranged(0.0, 0.0, 2.0)
+    # Panel grid on the module face: rows along module y, columns along module x.
     # 10 × 13 gives square 1.2 cm panels on the study's footprint; the study's twelve straps
     # are shared over them. Coarser grids overstate neck loads (docs/convergence.md).
-    panel_rows: int = BagLayout.rows
-    panel_cols: int = BagLayout.cols
+    panel_rows: int = ranged(BagLayout.rows, 1, 50)
+    panel_cols: int = ranged(BagLayout.cols, 1, 50)
     # Footprint of the bag on the module face, m (module x and y).
-    footprint_width_m: float = DEFAULT_FOOTPRINT_WIDTH_M
-    footprint_height_m: float = DEFAULT_FOOTPRINT_HEIGHT_M
-    # Depth of the folded bag before firing, m (sets the initial air volume).
-    initial_depth_m: float = 0.005
+    footprint_width_m: float = ranged(DEFAULT_FOOTPRINT_WIDTH_M, 0.01, 2.0)
+    footprint_height_m: float = ranged(DEFAULT_FOOTPRINT_HEIGHT_M, 0.01, 2.0)
+    # Depth of the folded bag before firing, m (sets the initial air volume; below the
+    # strap length).
+    initial_depth_m: float = ranged(BagLayout.initial_depth_m, 0.002, 0.1)
     # Frame the bag module is welded to: "world" or "model_instance::frame".
     mount_frame: str = "world"
     # Pose of the module frame M in the mount frame; M's +z is the deployment axis.
     module_pose: Pose = field(default_factory=Pose)
     # Extra vents (isentropic orifice law); the study's bag has none.
     vents: list[VentConfig] = field(default_factory=list)
-    # Convective heat loss to the fabric, W/(m²·K) (≥ 0); 0 = adiabatic (study).
-    heat_transfer_coefficient_w_per_m2k: float = 0.0
+    # Convective heat loss to the fabric, W/(m²·K); 0 = adiabatic (study).
+    heat_transfer_coefficient_w_per_m2k: float = ranged(0.0, 0.0, 1e4)
     # Panel contact geometry: "rigid" (the default: a one-sided rigid-hydroelastic plate at
     # the face, pushing along the axis plus friction; the occupant's flesh and the gas give the
     # compliance) or "compliant" (a hydroelastic box behind the face with the modulus below).
-    panel_contact: str = "rigid" if PanelContact.rigid else "compliant"
-    # Hydroelastic modulus of compliant panel contact boxes, Pa, [1e3, 1e10].
-    panel_hydroelastic_modulus_pa: float = PanelContact.hydroelastic_modulus_pa
-    # Radius of curvature R of the pressurised face, m, [0, 1]: the face between panels
-    # carries the Laplace tension T = Δp·R, so a free span of the face curves with radius R on
-    # any panel grid. 0 = no tension (panels independent, as pistons).
-    face_tension_radius_m: float = DEFAULT_FACE_TENSION_RADIUS_M
+    panel_contact: str = chosen("rigid" if PanelContact.rigid else "compliant",
+                                "rigid", "compliant")
+    # Hydroelastic modulus of compliant panel contact boxes, Pa.
+    panel_hydroelastic_modulus_pa: float = ranged(PanelContact.hydroelastic_modulus_pa,
+                                                  1e3, 1e10)
+    # Radius of curvature R of the pressurised face, m: the face between panels carries the
+    # Laplace tension T = Δp·R, so a free span of the face curves with radius R on any panel
+    # grid. 0 = no tension (panels independent, as pistons).
+    face_tension_radius_m: float = ranged(DEFAULT_FACE_TENSION_RADIUS_M, 0.0, 1.0)
 
 
 @dataclass
@@ -102,9 +138,9 @@ class OccupantConfig:
     pose: Pose = field(default_factory=Pose)
     # Initial angles of revolute joints by joint name, degrees (within each joint's limits).
     joint_positions_deg: dict[str, float] = field(default_factory=dict)
-    # Side the bag strikes for lateral dummies ("left" or "right"; "" = the dummy's default):
-    # sets the sign of the rib deflection channels (SAE J211: struck-side compression > 0).
-    struck_side: str = ""
+    # Side the bag strikes for lateral dummies ("" = the dummy's default): sets the sign of the
+    # rib deflection channels (SAE J211: struck-side compression > 0).
+    struck_side: str = chosen("", "left", "right", "front")
 
 
 @dataclass
@@ -116,36 +152,18 @@ class Scenario:
     dummy: str = ""
     # The dummy's placement (ignored without a dummy).
     occupant: OccupantConfig = field(default_factory=OccupantConfig)
-    # Simulated duration, s, (0, 2].
-    duration_s: float = 0.06
-    # Discrete plant time step, s, [1e-6, 1e-3]; the gas is updated at the same period.
-    time_step_s: float = 5e-5
-    # MultibodyPlant discrete contact approximation: "similar", "sap", "lagged" or "tamsi".
-    discrete_contact_approximation: str = "similar"
+    # Simulated duration, s.
+    duration_s: float = ranged(0.06, 0.0, 2.0, low_open=True)
+    # Discrete plant time step, s; the gas is updated at the same period.
+    time_step_s: float = ranged(5e-5, 1e-6, 1e-3)
+    # MultibodyPlant discrete contact approximation.
+    discrete_contact_approximation: str = chosen("similar", "sap", "lagged", "tamsi")
     # Fixture / interior models as Drake model directives (package://oopdrake/... URIs).
     directives: list[ModelDirective] = field(default_factory=list)
     # The airbag.
     airbag: AirbagConfig = field(default_factory=AirbagConfig)
 
 
-#: Allowed closed ranges of numeric fields (dotted name → (low, high, low_open)).
-_RANGES: dict[str, tuple[float, float, bool]] = {
-    "duration_s": (0.0, 2.0, True),
-    "time_step_s": (1e-6, 1e-3, False),
-    "airbag.mass_flow_scale": (0.0, 50.0, True),
-    "airbag.strap_length_m": (0.02, 1.0, False),
-    "airbag.fabric_permeability": (0.0, 1.0, False),
-    "airbag.fire_time_s": (0.0, 2.0, False),
-    "airbag.panel_rows": (1, 50, False),
-    "airbag.panel_cols": (1, 50, False),
-    "airbag.footprint_width_m": (0.01, 2.0, False),
-    "airbag.footprint_height_m": (0.01, 2.0, False),
-    "airbag.initial_depth_m": (0.002, 0.1, False),
-    "airbag.heat_transfer_coefficient_w_per_m2k": (0.0, 1e4, False),
-    "airbag.panel_hydroelastic_modulus_pa": (1e3, 1e10, False),
-    "airbag.face_tension_radius_m": (0.0, 1.0, False),
-}
-_APPROXIMATIONS = ("similar", "sap", "lagged", "tamsi")
 _OPAQUE = (ModelDirective,)  # validated by Drake, not walked here
 
 
@@ -244,35 +262,38 @@ def _get(obj: typing.Any, dotted: str) -> typing.Any:
     return obj
 
 
+def _constrained_fields(obj: typing.Any, prefix: str = "") -> typing.Iterator[
+        tuple[str, typing.Any, dataclasses.Field]]:
+    """(dotted name, value, field) of every field with a range or choices, nested included."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        name = f"{prefix}{f.name}"
+        if "range" in f.metadata or "choices" in f.metadata:
+            yield name, value, f
+        elif dataclasses.is_dataclass(value) and not isinstance(value, _OPAQUE):
+            yield from _constrained_fields(value, f"{name}.")
+        elif isinstance(value, list):
+            for i, entry in enumerate(value):
+                if dataclasses.is_dataclass(entry) and not isinstance(entry, _OPAQUE):
+                    yield from _constrained_fields(entry, f"{name}[{i}].")
+
+
 def validate(scenario: Scenario, where: str) -> None:
     """Check every numeric range and choice; raise UserError naming the field."""
-    for name, (low, high, low_open) in _RANGES.items():
-        value = _get(scenario, name)
-        ok = isinstance(value, int | float) and math.isfinite(value)
-        ok = ok and (value > low if low_open else value >= low) and value <= high
-        if not ok:
-            bracket = "(" if low_open else "["
-            raise UserError(f"{where}: {name} = {value} is outside {bracket}{low}, {high}]")
-    if scenario.discrete_contact_approximation not in _APPROXIMATIONS:
-        raise UserError(f"{where}: discrete_contact_approximation = "
-                        f"{scenario.discrete_contact_approximation!r}; allowed: "
-                        f"{', '.join(_APPROXIMATIONS)}")
-    if scenario.airbag.panel_contact not in ("compliant", "rigid"):
-        raise UserError(f"{where}: airbag.panel_contact = {scenario.airbag.panel_contact!r}; "
-                        "allowed: compliant, rigid")
+    for name, value, f in _constrained_fields(scenario):
+        allowed = f.metadata.get("range")
+        if allowed is not None and not allowed.contains(value):
+            raise UserError(f"{where}: {name} = {value} is outside {allowed}")
+        choices = f.metadata.get("choices")
+        if choices is not None and value not in choices:
+            shown = ", ".join(repr(c) if c == "" else c for c in choices)
+            raise UserError(f"{where}: {name} = {value!r}; allowed: {shown}")
     if scenario.airbag.initial_depth_m >= scenario.airbag.strap_length_m:
         raise UserError(f"{where}: airbag.initial_depth_m must be < airbag.strap_length_m")
     for label, pose in (("airbag.module_pose", scenario.airbag.module_pose),
                         ("occupant.pose", scenario.occupant.pose)):
         if len(pose.xyz_m) != 3 or len(pose.rpy_deg) != 3:
             raise UserError(f"{where}: {label}.xyz_m and .rpy_deg need 3 numbers each")
-    for i, vent in enumerate(scenario.airbag.vents):
-        if not (vent.area_m2 >= 0.0 and 0.0 < vent.discharge_coefficient <= 1.0):
-            raise UserError(f"{where}: airbag.vents[{i}] needs area_m2 ≥ 0 and "
-                            f"discharge_coefficient in (0, 1]")
-    if scenario.occupant.struck_side not in ("", "left", "right", "front"):
-        raise UserError(f"{where}: occupant.struck_side = {scenario.occupant.struck_side!r}; "
-                        "allowed: left, right, front or empty")
     if scenario.dummy:
         from oopdrake import dummies
 
@@ -280,6 +301,64 @@ def validate(scenario: Scenario, where: str) -> None:
             dummies.get(scenario.dummy)
         except (UserError, ValueError, KeyError) as e:
             raise UserError(f"{where}: dummy: {e}") from e
+
+
+def _field_comments(schema: type) -> dict[str, str]:
+    """The comment above each field of a schema class (hardware_sim style), by field name."""
+    import inspect
+
+    comments: dict[str, str] = {}
+    pending: list[str] = []
+    for line in inspect.getsource(schema).splitlines():
+        text = line.strip()
+        if text.startswith("#"):
+            pending.append(text.lstrip("#").strip())
+            continue
+        name = text.split(":", 1)[0]
+        if name.isidentifier() and ":" in text and name in {f.name for f in
+                                                             dataclasses.fields(schema)}:
+            comments[name] = " ".join(pending) or "(as above)"
+        pending = []
+    return comments
+
+
+def schema_rows(schema: type = Scenario, prefix: str = "") -> list[tuple[str, str, str, str]]:
+    """(dotted field, default, allowed values, description) of every scenario field."""
+    rows = []
+    comments = _field_comments(schema)
+    hints = _field_types(schema)
+    for f in dataclasses.fields(schema):
+        name, hint = f"{prefix}{f.name}", hints[f.name]
+        item = typing.get_args(hint)[0] if typing.get_origin(hint) is list else None
+        nested = hint if dataclasses.is_dataclass(hint) else item
+        if nested is not None and dataclasses.is_dataclass(nested) and nested not in _OPAQUE:
+            rows.append((name, "", "", comments.get(f.name, "")))
+            rows += schema_rows(nested, f"{name}{'[i]' if item is not None else ''}.")
+            continue
+        if f.default is not dataclasses.MISSING:
+            default = repr(f.default) if isinstance(f.default, str) else f"{f.default:g}" \
+                if isinstance(f.default, float) else str(f.default)
+        else:
+            default = str(f.default_factory())  # type: ignore[misc]
+        allowed = f.metadata.get("range") or f.metadata.get("choices") or ""
+        if isinstance(allowed, tuple):
+            allowed = ", ".join(repr(c) for c in allowed)
+        rows.append((name, default, str(allowed), comments.get(f.name, "")))
+    return rows
+
+
+def schema_markdown() -> str:
+    """The scenario schema as a Markdown table (``docs/scenario.md``)."""
+    lines = ["# Scenario files", "",
+             "Every field of a scenario YAML file, its default and the values it may take "
+             "(written by `oopdrake schema`, from the field definitions in "
+             "`oopdrake/scenario.py`; the checks and error messages come from the same "
+             "definitions). Override any field with `--set dotted.field=value`.", "",
+             "| field | default | allowed | what it is |", "|---|---|---|---|"]
+    for row in schema_rows():
+        name, default, allowed, text = (cell.replace("|", "\\|") for cell in row)
+        lines.append(f"| `{name}` | {default} | {allowed} | {text} |")
+    return "\n".join(lines) + "\n"
 
 
 def load_scenario(path: str | Path | None = None, overrides: typing.Sequence[str] = (),

@@ -16,6 +16,7 @@ from oopdrake.errors import UserError
 from oopdrake.gas.inflator import reference_curve
 from oopdrake.scenario import load_scenario
 
+ROOT = Path(__file__).resolve().parents[1]
 FREE = "scenarios/free_deployment.yaml"
 
 
@@ -151,3 +152,20 @@ def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
     s = load_scenario(path, ["duration_s=5e-2"])
     assert (s.time_step_s, s.duration_s) == (1e-4, 5e-2)
     assert s.airbag.module_pose.xyz_m == [1e-3, 0.0, 2.0]
+
+
+def test_docs_scenario_md_is_the_schema_the_code_checks(capsys):
+    """docs/scenario.md is `oopdrake schema`'s output: every field's range is written once, in
+    oopdrake/scenario.py, and the page, the check and its message all come from it."""
+    assert main(["schema"]) == 0
+    page = capsys.readouterr().out
+    assert (ROOT / "docs" / "scenario.md").read_text(encoding="utf-8") == page
+    row = next(line for line in page.splitlines() if line.startswith("| `airbag.strap_length_m`"))
+    assert "[0.02, 1]" in row
+    with pytest.raises(UserError, match=r"airbag\.strap_length_m = 1\.5 is outside \[0\.02, 1\]"):
+        load_scenario(ROOT / "scenarios" / "free_deployment.yaml",
+                      ["airbag.strap_length_m=1.5"])
+    with pytest.raises(UserError, match=r"airbag\.vents\[0\]\.discharge_coefficient = 0(\.0)? is "
+                                        r"outside \(0, 1\]"):
+        load_scenario(ROOT / "scenarios" / "free_deployment.yaml",
+                      ["airbag.vents=[{area_m2: 0.001, discharge_coefficient: 0}]"])

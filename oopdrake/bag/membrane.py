@@ -74,19 +74,19 @@ class MembraneProperties:
     face_tension_radius_m: float = DEFAULT_FACE_TENSION_RADIUS_M
 
     def __post_init__(self) -> None:
+        """Physical sanity of a directly built membrane (the scenario's ranges are checked on
+        its own fields, oopdrake.scenario)."""
         for name in ("fabric_thickness_m", "fabric_density_kg_per_m3", "strap_axial_stiffness_n"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise UserError(f"airbag.membrane.{name} = {value} must be finite and > 0")
+                raise UserError(f"MembraneProperties.{name} = {value} must be finite and > 0")
         if not (isinstance(self.strap_count, int) and self.strap_count >= 1):
-            raise UserError(f"airbag.membrane.strap_count = {self.strap_count} must be an "
+            raise UserError(f"MembraneProperties.strap_count = {self.strap_count} must be an "
                             "integer >= 1")
-        if not 0.0 <= self.face_tension_radius_m <= 1.0:
-            raise UserError(f"airbag.face_tension_radius_m = {self.face_tension_radius_m} "
-                            "is outside [0, 1]")
-        if not 0.0 <= self.strap_damping_ratio <= 2.0:
-            raise UserError(f"airbag.membrane.strap_damping_ratio = {self.strap_damping_ratio} "
-                            "is outside [0, 2]")
+        for name in ("face_tension_radius_m", "strap_damping_ratio"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise UserError(f"MembraneProperties.{name} = {value} must be finite and >= 0")
 
     @property
     def areal_density_kg_per_m2(self) -> float:

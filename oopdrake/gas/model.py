@@ -49,10 +49,10 @@ class Vent:
 
     def __post_init__(self) -> None:
         if not (self.area_m2 >= 0.0 and math.isfinite(self.area_m2)):
-            raise UserError(f"vent area_m2 = {self.area_m2} must be finite and ≥ 0")
+            raise UserError(f"Vent.area_m2 = {self.area_m2} must be finite and ≥ 0")
         if not 0.0 < self.discharge_coefficient <= 1.0:
             raise UserError(
-                f"vent discharge_coefficient = {self.discharge_coefficient} is outside (0, 1]"
+                f"Vent.discharge_coefficient = {self.discharge_coefficient} is outside (0, 1]"
             )
 
 
@@ -93,14 +93,15 @@ class GasParameters:
     def __post_init__(self) -> None:
         eta = self.fabric_permeability
         if not (math.isfinite(eta) and 0.0 <= eta <= 1.0):
-            raise UserError(f"airbag.fabric_permeability = {eta} is outside [0, 1]")
+            raise UserError(f"GasParameters.fabric_permeability = {eta} is outside [0, 1] (a "
+                            "free-area ratio)")
         for name in ("inflator_temperature_k", "initial_pressure_pa", "initial_temperature_k",
                      "ambient_pressure_pa", "ambient_temperature_k"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise UserError(f"gas {name} = {value} must be finite and > 0")
+                raise UserError(f"GasParameters.{name} = {value} must be finite and > 0")
         if not self.heat_transfer_coefficient_w_per_m2k >= 0.0:
-            raise UserError("gas heat_transfer_coefficient_w_per_m2k must be ≥ 0")
+            raise UserError("GasParameters.heat_transfer_coefficient_w_per_m2k must be ≥ 0")
 
 
 class GasModel:
