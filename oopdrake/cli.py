@@ -92,8 +92,19 @@ def _schema_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _terminate_as_interrupt(signum: int, frame: object) -> None:
+    """SIGTERM (a job scheduler's cancel, ``kill``) stops a command as Ctrl-C does: finished
+    runs are kept, workers are stopped, a rerun resumes."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

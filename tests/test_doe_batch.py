@@ -228,6 +228,80 @@ def test_killed_batch_resumes_to_the_same_results(baseline, tmp_path: Path) -> N
         assert _summaries(out)[label] == mtime
 
 
+def _live_in_group(pgid: int) -> list[int]:
+    """Processes of a process group that are still running (zombies excluded)."""
+    live = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] not in ("Z", "X"):
+            live.append(int(stat.parent.name))
+    return live
+
+
+def _start_batch(out: Path) -> subprocess.Popen:
+    """`oopdrake doe` of the free-bag design in its own session, once its first run is on
+    disk (its workers are then busy with the next ones)."""
+    cmd = [sys.executable, "-m", "oopdrake.cli", "doe", str(DESIGN), "--out", str(out),
+           "--workers", "2", "--no-report", "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300  # a guard against a hang, not a speed check
+    while not _summaries(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    assert proc.poll() is None and _summaries(out), "the batch did not start"
+    return proc
+
+
+def _gone_within(pgid: int, seconds: float) -> list[int]:
+    """Wait up to ``seconds`` for a process group to empty; what is left."""
+    deadline = time.monotonic() + seconds
+    while _live_in_group(pgid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return _live_in_group(pgid)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_sigterm_stops_the_batch_like_ctrl_c_and_the_rerun_resumes(baseline, tmp_path):
+    """A job scheduler's cancel sends SIGTERM to the batch process alone: the batch stops as
+    on Ctrl-C (exit 130, no runs.csv, finished runs kept), its workers with it, and a rerun
+    resumes to the uninterrupted batch's numbers."""
+    out = tmp_path / "term"
+    proc = _start_batch(out)
+    proc.send_signal(signal.SIGTERM)
+    try:
+        assert proc.wait(timeout=60) == 130
+        assert _gone_within(proc.pid, 10.0) == []
+    finally:
+        if _live_in_group(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    done = _summaries(out)
+    assert 1 <= len(done) < 8 and not (out / "runs.csv").exists()
+    rerun = subprocess.run([sys.executable, "-m", "oopdrake.cli", "doe", str(DESIGN), "--out",
+                            str(out), "--workers", "2", "--no-report", "--quiet"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{len(done)} reused" in rerun.stdout
+    _assert_same_runs(_read(out), _read(baseline.out_dir))
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_workers_stop_within_seconds_when_their_batch_is_killed(tmp_path):
+    """kill -9 (or the OOM killer) on the batch process alone: its pool workers notice their
+    parent is gone and exit within a couple of poll periods instead of running on as
+    orphans (seen before: workers of a killed batch still running 12 minutes later)."""
+    proc = _start_batch(tmp_path / "killed_parent")
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    try:
+        assert _gone_within(proc.pid, 10.0) == []
+    finally:
+        if _live_in_group(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
 def test_failed_run_is_recorded_and_the_batch_goes_on(tmp_path: Path, capsys) -> None:
     # all-low (0.005, 0.06) and all-high (0.1, 0.5) corners are valid; point a (0.1, 0.06)
     # has a folded depth beyond the straps, which only the run itself finds out

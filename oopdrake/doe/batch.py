@@ -378,6 +378,35 @@ def _spawn_context():
     return multiprocessing.get_context("spawn")
 
 
+#: How often a pool worker checks that its batch process is still there, s.
+PARENT_POLL_S = 0.5
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the batch process that started this worker is
+    gone (killed with SIGKILL, by the OOM killer, or crashed), instead of finishing a run
+    nobody will collect. Run folders appear atomically, so a worker stopped mid-run leaves
+    nothing half-written."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="oopdrake-parent-watch", daemon=True).start()
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes (their runs in flight are lost, the finished ones
+    are on disk) and release the pool."""
+    for process in list(getattr(pool, "_processes", {}).values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def run_local(tasks: Sequence[dict[str, Any]], workers: int,
               on_done: Callable[[dict[str, Any], dict[str, Any]], None],
               task_fn: TaskFn = execute_run,
@@ -395,7 +424,8 @@ def run_local(tasks: Sequence[dict[str, Any]], workers: int,
     try:
         while pending or suspects or inflight:
             if pool is None:
-                pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=_spawn_context())
+                pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=_spawn_context(),
+                                           initializer=_watch_parent, initargs=(os.getpid(),))
             if pending:
                 while pending and len(inflight) < workers:
                     task = pending.popleft()
@@ -433,6 +463,11 @@ def run_local(tasks: Sequence[dict[str, Any]], workers: int,
                                        "reason": _reason(exc)})
                 pool.shutdown(wait=True, cancel_futures=True)
                 pool = None
+    except BaseException:  # Ctrl-C, SIGTERM (see oopdrake.cli), an error: stop the workers
+        if pool is not None:
+            _stop_workers(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=not inflight, cancel_futures=True)
