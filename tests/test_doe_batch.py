@@ -351,6 +351,43 @@ def test_worker_crash_fails_only_that_run(tmp_path: Path) -> None:
     assert (again.reused, again.ran, again.failed) == (3, 1, 0)
 
 
+def full_disk_task(task: dict) -> dict:
+    """Worker function for the disk-full test: from the third design point on, writing a run
+    folder fails as on a full disk (ENOSPC), inside the real execute_run."""
+    if task["index"] >= 2:
+        import errno
+
+        import oopdrake.runner
+
+        def no_space(*args, **kwargs):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        oopdrake.runner.write_results = no_space
+    return execute_run(task)
+
+
+def test_full_disk_stops_the_batch_with_one_clear_line_and_keeps_finished_runs(tmp_path,
+                                                                                capsys):
+    design = _design_2x2(tmp_path, ("airbag.mass_flow_scale", 1.4, 9.0),
+                         ("airbag.strap_length_m", 0.14, 0.5))
+    out = tmp_path / "batch"
+    with pytest.raises(UserError) as info:
+        run_batch(design, out, workers=1, task_fn=full_disk_task, progress=False)
+    message = str(info.value)
+    assert str(out) in message and "disk is full" in message and "rerun" in message
+    assert len(message.splitlines()) == 1
+    kept = _summaries(out)
+    assert set(kept) == {"(1)", "a"}  # the two runs before the disk filled, intact
+    assert not (out / "runs.csv").exists()
+    runs = out / "runs" / "free_deployment"
+    assert sorted(p.name for p in runs.iterdir()) == ["(1)", "a"]  # nothing half-written
+    # space freed: the same command resumes and completes
+    again = run_batch(design, out, workers=2, progress=False)
+    assert (again.reused, again.ran, again.failed) == (2, 2, 0)
+    for label, mtime in kept.items():
+        assert _summaries(out)[label] == mtime
+
+
 def test_dask_local_cluster_gives_the_same_runs(baseline, tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     out = tmp_path / "dask"

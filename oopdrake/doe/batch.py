@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import functools
 import json
 import math
@@ -349,6 +350,15 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+#: errno values of a full output disk (no space, quota exceeded).
+_DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
+
+
+def _disk_full(exc: BaseException) -> bool:
+    """Whether an exception is the output disk running full."""
+    return isinstance(exc, OSError) and exc.errno in _DISK_FULL
+
+
 def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     """Worker task: one ``run_to_folder``; returns ``{"index", "status", "reason"}``.
 
@@ -365,6 +375,8 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
                 "reason": summary.get("reason", "")}
     except Exception as exc:  # noqa: BLE001 - every failure is recorded, the batch goes on
         reason = _reason(exc)
+        if _disk_full(exc):  # nothing more can be written: the batch stops (see _run_locked)
+            return {"index": index, "status": "failed", "reason": reason, "disk_full": True}
         write_failure(task["out_dir"], task.get("name", ""), reason, task["overrides"])
         return {"index": index, "status": "failed", "reason": reason}
 
@@ -447,7 +459,7 @@ def run_local(tasks: Sequence[dict[str, Any]], workers: int,
                     _crashed(task, solo, exc, suspects, on_done)
                 except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable result
                     on_done(task, {"index": task.get("index"), "status": "failed",
-                                   "reason": _reason(exc)})
+                                   "reason": _reason(exc), "disk_full": _disk_full(exc)})
                 else:
                     on_done(task, outcome)
             if broken:
@@ -679,8 +691,9 @@ def _run_locked(batch: BatchDesign, specs: Sequence[RunSpec],
                 remote: Any, local_cluster: bool, task_fn: TaskFn, progress: bool,
                 name: str) -> BatchResult:
     """The batch proper, with ``out`` locked: reuse, run, collect, write runs.csv."""
-    write_text_atomic(out / DESIGN_JSON,
-                       json.dumps(design_record(batch, specs), indent=2) + "\n")
+    _write_or_explain(out / DESIGN_JSON,
+                      lambda path: write_text_atomic(
+                          path, json.dumps(design_record(batch, specs), indent=2) + "\n"))
     _clean_partial(specs)
     rows: dict[int, dict[str, Any]] = {}
     todo: list[RunSpec] = []
@@ -703,6 +716,11 @@ def _run_locked(batch: BatchDesign, specs: Sequence[RunSpec],
 
     def on_done(task: dict[str, Any], outcome: dict[str, Any]) -> None:
         nonlocal failed
+        if outcome.get("disk_full"):
+            kept = len(_finished_runs(specs))
+            raise UserError(f"{out}: the disk is full (writing {task['out_dir']}: "
+                            f"{outcome.get('reason', '')}); {kept} finished run(s) are kept: "
+                            "free some space and rerun the same command to resume")
         outcomes[task["index"]] = outcome
         if outcome.get("status") != "ok":
             failed += 1
@@ -732,11 +750,28 @@ def _run_locked(batch: BatchDesign, specs: Sequence[RunSpec],
         rows[spec.index] = _row_after_run(spec, outcomes.get(spec.index), expected)
     _clean_partial(specs)
     table = runs_table(batch, specs, rows)
-    path = write_runs_csv(table, out / RUNS_CSV)
+    path = _write_or_explain(out / RUNS_CSV, lambda path: write_runs_csv(table, path))
     bad = table[table["status"] != "ok"]
     failures = [f"{r.config}/{r.label}: {r.reason}" for r in bad.itertuples()]
     return BatchResult(out, path, table, reused=reused, ran=len(todo), failed=len(bad),
                        failures=failures)
+
+
+def _finished_runs(specs: Sequence[RunSpec]) -> list[RunSpec]:
+    """The runs whose results folder holds a finished, ok summary."""
+    return [s for s in specs if (read_summary(s.folder) or {}).get("status") == "ok"]
+
+
+def _write_or_explain(path: Path, write: Callable[[Path], Any]) -> Any:
+    """``write(path)``; a full disk becomes a one-line UserError naming the file."""
+    try:
+        return write(path)
+    except OSError as exc:
+        if not _disk_full(exc):
+            raise
+        raise UserError(f"{path}: cannot be written, the disk is full ({exc.strerror}); the "
+                        "finished runs are kept: free some space and rerun the same command"
+                        ) from None
 
 
 def _row_after_run(spec: RunSpec, outcome: dict[str, Any] | None,
