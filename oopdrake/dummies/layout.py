@@ -19,8 +19,7 @@ Vec3 = tuple[float, float, float]
 
 
 #: Range of motion of each of the two neck joints in series per axis, rad (assumption: ±0.9
-#: flexion/extension and ±0.7 lateral each, ±103° / ±80° for the neck; the hard limits of
-#: earlier versions).
+#: flexion/extension and ±0.7 lateral each, ±103° / ±80° for the neck).
 NECK_RANGE_FLEXION_RAD = 0.9
 NECK_RANGE_LATERAL_RAD = 0.7
 #: Past its range a neck joint meets an elastic end stop, not a rigid one: the rubber of a
