@@ -37,7 +37,8 @@ def _run_command(args: argparse.Namespace) -> int:
     result, summary = run_to_folder(
         args.scenario, args.set or [], out, meshcat=meshcat, scenario=scenario,
         realtime_rate=args.realtime_rate if args.meshcat and not args.record else 0.0,
-        publish_period_s=replay.FRAME_PERIOD_S if args.record else None)
+        publish_period_s=replay.FRAME_PERIOD_S if args.record else None,
+        all_channels=args.all_channels, isomme=args.isomme)
     name = summary["scenario"]
     if args.record:
         replay.write_html(Path(args.record), replay.slowed_html(meshcat))
@@ -70,6 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--realtime-rate", type=float, default=0.02,
                      help="playback rate of the live view (default 0.02: 50× slow motion)")
     run.add_argument("--record", metavar="FILE.html", help="write an offline HTML replay")
+    run.add_argument("--isomme", action="store_true",
+                     help="also export the dummy channels as ISO-MME (isomme/)")
+    run.add_argument("--all-channels", action="store_true",
+                     help="also store every panel's travel and velocity in channels.parquet")
     run.set_defaults(func=_run_command)
     from oopdrake.doe import commands as doe_commands
     from oopdrake.doe import fit_command

@@ -2,12 +2,19 @@
 
 Everything is written into a hidden temporary folder beside the target and moved into place
 only when complete, so a crash never leaves a half-written results folder.
+
+``channels.parquet`` stores time in float64 and every other channel in float32 (7 significant
+digits, beyond any transducer), zstd-compressed; the 2 × n panel channels (each panel's travel
+and velocity: 260 of ~310 columns on the default grid) only on request. A TWG run's folder is
+then ~1 MB instead of 7 MB; the metrics are computed from the full float64 channels before
+anything is stored.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import tempfile
 from collections.abc import Callable
@@ -18,6 +25,18 @@ import pandas as pd
 
 from oopdrake.atomic import replace_folder
 from oopdrake.errors import UserError
+
+#: The per-panel channels (travel and velocity of each panel of the bag face).
+PANEL_CHANNEL = re.compile(r"^panel_\d+_(travel_m|velocity_mps)$")
+
+
+def stored_channels(channels: pd.DataFrame, all_channels: bool = False) -> pd.DataFrame:
+    """The channels as stored: time float64, the rest float32, panels only with
+    ``all_channels``."""
+    keep = [c for c in channels.columns if all_channels or not PANEL_CHANNEL.match(c)]
+    out = channels[keep]
+    return out.astype({c: "float32" for c in keep
+                       if c != "time_s" and out[c].dtype == "float64"})
 
 
 def check_out_dir(out_dir: Path) -> None:
@@ -61,8 +80,10 @@ def summary_dict(scenario_name: str, status: str, reason: str, parameters: dict[
 
 
 def write_results(out_dir: Path, summary: dict[str, Any], channels: pd.DataFrame | None,
-                  extra_writers: list[Callable[[Path], None]] = ()) -> Path:
-    """Write a results folder atomically; returns the final path."""
+                  extra_writers: list[Callable[[Path], None]] = (),
+                  all_channels: bool = False) -> Path:
+    """Write a results folder atomically (channels as :func:`stored_channels`); returns the
+    final path."""
     out_dir = Path(out_dir)
     check_out_dir(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -70,7 +91,8 @@ def write_results(out_dir: Path, summary: dict[str, Any], channels: pd.DataFrame
     tmp.chmod(0o755)  # mkdtemp makes it private; a results folder is shared like any other
     try:
         if channels is not None:
-            channels.to_parquet(tmp / "channels.parquet", index=False)
+            stored_channels(channels, all_channels).to_parquet(
+                tmp / "channels.parquet", index=False, compression="zstd")
         for writer in extra_writers:
             writer(tmp)
         # summary.json last: its presence marks a complete folder.

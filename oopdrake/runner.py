@@ -26,8 +26,12 @@ def _write_isomme(folder: Path, name: str, scenario, channels) -> None:
 def run_to_folder(scenario_path: str | Path, overrides: Sequence[str], out_dir: str | Path,
                   meshcat=None, realtime_rate: float = 0.0,
                   publish_period_s: float | None = None, name: str | None = None,
-                  scenario: Scenario | None = None) -> tuple[RunResult, dict]:
+                  scenario: Scenario | None = None, all_channels: bool = False,
+                  isomme: bool = False) -> tuple[RunResult, dict]:
     """Load, simulate and write one run; returns the result and the summary written.
+
+    ``all_channels`` also stores every panel's travel and velocity; ``isomme`` adds the ISO-MME
+    export of the dummy channels (``isomme/``).
 
     User errors (bad file, field, value, output path) raise UserError before anything is
     simulated or written. The folder appears only when complete (see ``write_results``).
@@ -50,7 +54,8 @@ def run_to_folder(scenario_path: str | Path, overrides: Sequence[str], out_dir: 
         if scenario.dummy:
             writers.append(lambda d: plot_dummy(result.channels, d,
                                                 scenario.airbag.fire_time_s))
-            writers.append(lambda d: _write_isomme(d, summary["scenario"], scenario,
-                                                   result.channels))
-    write_results(out, summary, result.channels, writers)
+            if isomme:
+                writers.append(lambda d: _write_isomme(d, summary["scenario"], scenario,
+                                                       result.channels))
+    write_results(out, summary, result.channels, writers, all_channels=all_channels)
     return result, summary

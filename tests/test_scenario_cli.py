@@ -116,10 +116,23 @@ def test_cli_run_writes_summary_channels_and_plot(tmp_path):
         assert isinstance(summary["metrics"][key], float), key
     channels = pd.read_parquet(out / "channels.parquet")
     assert channels["time_s"].iloc[-1] == pytest.approx(0.025, abs=1e-9)
+    # stored compactly: time in float64, every channel in float32 (the metrics come from the
+    # float64 channels, so they agree to float32's 7 digits), no per-panel channels
+    assert channels["time_s"].dtype == "float64"
+    assert (channels.drop(columns="time_s").dtypes == "float32").all()
+    assert not [c for c in channels.columns if c.startswith("panel_")]
     assert channels["bag_pressure_pa"].max() == pytest.approx(
-        summary["metrics"]["bag_peak_pressure_pa"])
+        summary["metrics"]["bag_peak_pressure_pa"], rel=1e-7)
     assert (out / "bag.png").stat().st_size > 10_000
+    assert not (out / "isomme").exists()  # ISO-MME on request (--isomme)
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp leftovers
+    # on request, every panel's travel and velocity too: 2 × 130 more columns
+    assert main(["run", FREE, "--out", str(tmp_path / "all"), "--all-channels", "--set",
+                 "duration_s=0.002"]) == 0
+    every = pd.read_parquet(tmp_path / "all" / "channels.parquet")
+    panels = [c for c in every.columns if c.startswith("panel_")]
+    assert len(panels) == 2 * BagLayout().n_panels and len(every.columns) == len(
+        channels.columns) + len(panels)
 
 
 @pytest.mark.parametrize("args", [

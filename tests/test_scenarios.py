@@ -43,8 +43,8 @@ def test_every_scenario_parses_and_runs_a_smoke_duration(path):
 def twg_runs(tmp_path_factory):
     """The three full TWG runs through the CLI (results folders)."""
     out = tmp_path_factory.mktemp("twg")
-    argv = [["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name)]
-            for name in (*TWG, "free_deployment")]
+    argv = [["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name),
+             "--isomme"] for name in (*TWG, "free_deployment")]
     with _pool() as pool:
         assert list(pool.map(main, argv)) == [0] * (len(TWG) + 1)
     return out
@@ -86,10 +86,12 @@ def test_twg_runs_give_finite_injury_metrics(twg_runs, name):
     assert 0.020 <= m["bag_time_to_deployed_s"] <= 0.035
     # The folded pack is held in its module while the occupant settles: every panel is at
     # its folded depth when the inflator fires (free, the pack of the SID-IIs run collapsed).
+    # (The mean and the largest panel travel both at the folded depth: every panel is there.)
     before = ch[ch["time_s"] <= airbag["fire_time_s"] + 1e-9]
-    travel = before[[c for c in ch.columns if c.startswith("panel_") and
-                     c.endswith("_travel_m")]].to_numpy()
-    assert len(before) > 100 and np.all(travel == airbag["initial_depth_m"])
+    folded = np.float32(airbag["initial_depth_m"])  # channels are stored in float32
+    assert len(before) > 100
+    assert np.all(before["bag_max_travel_m"] == folded)
+    assert np.all(before["bag_mean_travel_m"] == folded)
     if name.endswith("sid2s"):
         for key in ("rib_upper_deflection_mm", "rib_middle_deflection_mm",
                     "rib_lower_deflection_mm", "peak_rib_deflection_mm"):

@@ -180,14 +180,13 @@ def at_peak_deflection(folder: Path) -> dict[str, float] | None:
     ch = pd.read_parquet(channels)
     ribs = [c for c in ch.columns if c.endswith("_deflection_m") and "rib" in c]
     k = int(ch[ribs].max(axis=1).to_numpy().argmax())
-    travel = ch[[c for c in ch.columns if c.startswith("panel_") and c.endswith("_travel_m")]]
     footprint = parameters["footprint_width_m"] * parameters["footprint_height_m"]
     return {"strap_m": parameters["strap_length_m"],
             "time_ms": 1e3 * (ch["time_s"].iloc[k] - parameters["fire_time_s"]),
             "gauge_kpa": (ch["bag_pressure_pa"].iloc[k] - AMBIENT_PRESSURE_PA) / 1e3,
             "volume_l": 1e3 * ch["bag_volume_m3"].iloc[k],
             "blocked": ch["bag_blocked_area_m2"].iloc[k] / footprint,
-            "travel_m": float(travel.iloc[k].max())}
+            "travel_m": float(ch["bag_max_travel_m"].iloc[k])}
 
 
 def main() -> None:
