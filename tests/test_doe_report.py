@@ -6,7 +6,9 @@ they need no simulation; the report of a real batch is checked in test_doe_batch
 
 from __future__ import annotations
 
+import base64
 import html
+import io
 import json
 import re
 from pathlib import Path
@@ -145,8 +147,19 @@ def test_report_contents(batch_dir: Path) -> None:
     assert len(links) == 2 * 8  # y and max_iarv_pct: half-normal ... cube
     for link in links:
         assert (batch_dir / link).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert text.count('src="data:image/png;base64,') == len(links)
+    # the HTML embeds the effects, contour and cube of each response, reduced (at most 560 px,
+    # 64 colours), each linking its full-size file, and links the others
+    embedded = [link for link in links if any(k in link for k in ("half_normal", "contour_",
+                                                                   "cube"))]
+    assert len(embedded) == 2 * 3
+    assert text.count('src="data:image/png;base64,') == len(embedded)
     assert 'src="figures/' not in text
+    for link in links:
+        assert f'href="{link}"' in text, link
+    from PIL import Image
+    for image in re.findall(r'src="data:image/png;base64,([^"]+)"', text):
+        with Image.open(io.BytesIO(base64.b64decode(image))) as png:
+            assert png.width <= 560 and png.mode == "P"
     for kind in ("half_normal", "pareto", "contour_", "surface_", "interaction_AB", "cube"):
         assert any(kind in link for link in links), kind
 

@@ -101,10 +101,37 @@ class Table:
 
 @dataclass
 class Figure:
-    """A PNG (path relative to the report folder) with a caption."""
+    """A PNG (path relative to the report folder) with a caption. The HTML page embeds it when
+    ``embed`` (reduced, :func:`_embedded_png`), else links the full-size file."""
 
     path: str
     caption: str
+    embed: bool = True
+
+
+#: Width (px) and palette size of the figures embedded in report.html: line plots and
+#: contours on a few flat colours stay legible, and the page stays small enough to e-mail.
+EMBED_WIDTH_PX, EMBED_COLOURS = 560, 64
+#: Figure kinds embedded in report.html for each response (the others are linked): the
+#: effects, the model graph and the cube, as Design-Expert's report leads with.
+EMBEDDED_KINDS = ("half_normal", "contour_", "cube")
+
+
+def _embedded_png(path: Path) -> bytes:
+    """A PNG reduced for embedding: at most EMBED_WIDTH_PX wide, EMBED_COLOURS colours."""
+    import io
+
+    from PIL import Image
+
+    with Image.open(path) as image:
+        image = image.convert("RGB")
+        if image.width > EMBED_WIDTH_PX:
+            height = round(image.height * EMBED_WIDTH_PX / image.width)
+            image = image.resize((EMBED_WIDTH_PX, height), Image.Resampling.LANCZOS)
+        image = image.quantize(colors=EMBED_COLOURS, method=Image.Quantize.MEDIANCUT)
+        out = io.BytesIO()
+        image.save(out, "PNG", optimize=True)
+    return out.getvalue()
 
 
 Block = Heading | Para | Equation | Table | Figure
@@ -113,7 +140,7 @@ Block = Heading | Para | Equation | Table | Figure
 # ----------------------------------------------------------------------------- reading
 
 
-def _num(value: Any, fmt: str = ".6g") -> str:
+def _num(value: Any, fmt: str = ".4g") -> str:
     if value is None:
         return "n/a"
     try:
@@ -295,7 +322,8 @@ def _figures(result: FitResult, folder: Path, rel: str, labels: dict[str, str],
         except Exception as exc:  # noqa: BLE001 - one bad figure must not stop the report
             notes.append(f"figure {kind} not drawn: {type(exc).__name__}: {exc}")
             continue
-        out.append(Figure(f"{rel}/{name}", caption))
+        out.append(Figure(f"{rel}/{name}", caption,
+                          embed=any(kind.startswith(k) for k in EMBEDDED_KINDS)))
     return out
 
 
@@ -551,10 +579,14 @@ def render_html(blocks: Sequence[Block], title: str, root: Path) -> str:
                     cells.append(f"<td{attr}>{e(c)}</td>")
                 parts.append("<tr>" + "".join(cells) + "</tr>")
             parts.append("</tbody></table>")
+        elif isinstance(b, Figure) and b.embed:
+            data = base64.b64encode(_embedded_png(root / b.path)).decode("ascii")
+            parts.append(f'<figure><a href="{e(b.path)}"><img alt="{e(b.caption)}" '
+                         f'src="data:image/png;base64,{data}"></a><figcaption>{e(b.caption)}'
+                         " (click for full size)</figcaption></figure>")
         elif isinstance(b, Figure):
-            data = base64.b64encode((root / b.path).read_bytes()).decode("ascii")
-            parts.append(f'<figure><img alt="{e(b.caption)}" src="data:image/png;base64,'
-                         f'{data}"><figcaption>{e(b.caption)}</figcaption></figure>')
+            parts.append(f'<p class="figlink">Figure: <a href="{e(b.path)}">{e(b.caption)}'
+                         "</a></p>")
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
