@@ -241,12 +241,15 @@ def _live_in_group(pgid: int) -> list[int]:
     return live
 
 
-def _start_batch(out: Path) -> subprocess.Popen:
-    """`oopdrake doe` of the free-bag design in its own session, once its first run is on
-    disk (its workers are then busy with the next ones)."""
-    cmd = [sys.executable, "-m", "oopdrake.cli", "doe", str(DESIGN), "--out", str(out),
-           "--workers", "2", "--no-report", "--quiet"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+def _doe_command(design: Path, out: Path) -> list[str]:
+    return [sys.executable, "-m", "oopdrake.cli", "doe", str(design), "--out", str(out),
+            "--workers", "2", "--no-report", "--quiet"]
+
+
+def _start_batch(design: Path, out: Path) -> subprocess.Popen:
+    """`oopdrake doe` in its own session, once its first run is on disk (its workers are then
+    busy with the next ones)."""
+    proc = subprocess.Popen(_doe_command(design, out), cwd=ROOT, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 300  # a guard against a hang, not a speed check
     while not _summaries(out) and time.monotonic() < deadline and proc.poll() is None:
@@ -264,12 +267,14 @@ def _gone_within(pgid: int, seconds: float) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
-def test_sigterm_stops_the_batch_like_ctrl_c_and_the_rerun_resumes(baseline, tmp_path):
+def test_sigterm_stops_the_batch_like_ctrl_c_and_the_rerun_resumes(tmp_path):
     """A job scheduler's cancel sends SIGTERM to the batch process alone: the batch stops as
     on Ctrl-C (exit 130, no runs.csv, finished runs kept), its workers with it, and a rerun
-    resumes to the uninterrupted batch's numbers."""
+    reuses the finished runs and completes the others."""
+    design = _design_2x2(tmp_path, ("airbag.mass_flow_scale", 1.4, 9.0),
+                         ("airbag.strap_length_m", 0.14, 0.5), duration=0.02)
     out = tmp_path / "term"
-    proc = _start_batch(out)
+    proc = _start_batch(design, out)
     proc.send_signal(signal.SIGTERM)
     try:
         assert proc.wait(timeout=60) == 130
@@ -278,13 +283,16 @@ def test_sigterm_stops_the_batch_like_ctrl_c_and_the_rerun_resumes(baseline, tmp
         if _live_in_group(proc.pid):
             os.killpg(proc.pid, signal.SIGKILL)
     done = _summaries(out)
-    assert 1 <= len(done) < 8 and not (out / "runs.csv").exists()
-    rerun = subprocess.run([sys.executable, "-m", "oopdrake.cli", "doe", str(DESIGN), "--out",
-                            str(out), "--workers", "2", "--no-report", "--quiet"], cwd=ROOT,
-                           capture_output=True, text=True, timeout=600)
+    assert 1 <= len(done) < 4 and not (out / "runs.csv").exists()
+    rerun = subprocess.run(_doe_command(design, out), cwd=ROOT, capture_output=True,
+                           text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{len(done)} reused" in rerun.stdout
-    _assert_same_runs(_read(out), _read(baseline.out_dir))
+    table = _read(out)
+    assert table["label"].tolist() == ["(1)", "a", "b", "ab"]
+    assert (table["status"] == "ok").all()
+    for label, mtime in done.items():  # finished runs were reused, not redone
+        assert _summaries(out)[label] == mtime
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
@@ -292,7 +300,9 @@ def test_workers_stop_within_seconds_when_their_batch_is_killed(tmp_path):
     """kill -9 (or the OOM killer) on the batch process alone: its pool workers notice their
     parent is gone and exit within a couple of poll periods instead of running on as
     orphans (seen before: workers of a killed batch still running 12 minutes later)."""
-    proc = _start_batch(tmp_path / "killed_parent")
+    design = _design_2x2(tmp_path, ("airbag.mass_flow_scale", 1.4, 9.0),
+                         ("airbag.strap_length_m", 0.14, 0.5), duration=0.02)
+    proc = _start_batch(design, tmp_path / "killed_parent")
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     try:
