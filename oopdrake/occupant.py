@@ -18,6 +18,7 @@ from oopdrake.errors import UserError
 from oopdrake.injury import cfc_filter, compute_criteria, percent_of_iarv
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2
 from oopdrake.injury.criteria import CFC_FOR_CRITERION
+from oopdrake.injury.risk import ais3_risks
 
 #: SID-IIs thoracic ribs (feed the thorax metrics); the abdominal ribs are reported apart.
 THORACIC_RIBS = ("rib_upper", "rib_middle", "rib_lower")
@@ -122,4 +123,5 @@ def injury_metrics(spec: dummies.DummySpec, channels: pd.DataFrame,
             metrics[f"{ch}_deflection_mm"] = 1e3 * max(0.0, float(d.max()))
     numeric = {k: v for k, v in metrics.items() if isinstance(v, float | int)}
     metrics.update(percent_of_iarv(numeric, spec.name))
+    metrics.update(ais3_risks(numeric, spec.name))
     return metrics

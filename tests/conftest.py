@@ -52,3 +52,17 @@ def piso() -> Iterator[SimpleNamespace]:
         for k in [k for k in sys.modules if ours(k)]:
             del sys.modules[k]
         sys.modules.update(saved)
+
+
+#: Module fixtures that run simulations: the tests sharing one of them stay on one worker when
+#: the suite runs in parallel (pytest-xdist ``--dist loadgroup``), so each runs once.
+SHARED_RUNS = ("twg_runs", "hiii3yo_corners", "heidelberg_sweep", "baseline",
+               "child_pendulums", "replay", "free", "blocked")
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Group the tests of each shared simulation fixture (see SHARED_RUNS)."""
+    for item in items:
+        shared = [name for name in SHARED_RUNS if name in item.fixturenames]
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{shared[0]}"))

@@ -70,6 +70,11 @@ def _agree(shown: dict[str, float], known: dict[str, float]) -> bool:
         abs(shown[t] - v) <= max(5e-4 * abs(v), 1e-9 * scale) for t, v in known.items())
 
 
+def kneel_md(md: str) -> str:
+    """The Markdown section of configuration 'kneel'."""
+    return md.split("## Configuration kneel")[1].split("## Configuration seated")[0]
+
+
 def _config(name: str, failed: str | None = None) -> pd.DataFrame:
     table = full_factorial(FACTORS)
     rows = pd.DataFrame({
@@ -83,6 +88,9 @@ def _config(name: str, failed: str | None = None) -> pd.DataFrame:
     rows["bag_mass_balance_rel_error"] = 1e-16
     rows["iarv_pct_hic15"] = HIC_PCT
     rows["max_iarv_pct"] = HIC_PCT
+    rows["risk_ais3_head"] = np.asarray(HIC_PCT) / 1000.0
+    rows["risk_ais3_joint"] = np.asarray(HIC_PCT) / 1000.0
+    rows["risk_ais3_extrapolated"] = "head"
     rows["wall_time_s"] = 0.2
     if failed is not None:
         bad = rows["label"] == failed
@@ -178,6 +186,11 @@ def test_report_contents(batch_dir: Path) -> None:
     assert "1 failed run(s), excluded from every fit" in seated
     assert "simulation failed at t = 0.01 s: test" in seated
     assert "Response y" in seated and "Not fitted" in seated.split("Response y")[1]
+
+    # AIS3+ risk table, every value from an extrapolated curve marked
+    assert "Probability of an AIS3+ injury" in kneel_md(md)
+    assert "| 8.5 % * | 8.5 % * |" in kneel_md(md)  # run a: HIC 85 % of its IARV -> 0.085
+    assert "extrapolation" in md
 
     # %IARV table with runs at >= 80 % and >= 100 % flagged
     assert 'class="warn">85 (≥80 %)' in text and 'class="over">120 (≥100 %)' in text

@@ -62,6 +62,12 @@ def test_twg_runs_give_finite_injury_metrics(twg_runs, name):
                 "wall_time_s"):
         assert isinstance(m[key], float) and math.isfinite(m[key]), key
     assert m["nij_mode"] in ("NTE", "NTF", "NCE", "NCF")
+    # AIS3+ risks from the NCAP curves; none of these dummies has a published curve for its
+    # head or thorax, so those probabilities are marked extrapolated
+    for region in ("head", "neck", "chest", "joint"):
+        assert 0.0 <= m[f"risk_ais3_{region}"] <= 1.0, region
+    assert m["risk_ais3_joint"] >= max(m[f"risk_ais3_{r}"] for r in ("head", "neck", "chest"))
+    assert {"head", "chest"} <= set(m["risk_ais3_extrapolated"].split(","))
     assert m["hic36"] >= m["hic15"] >= 0.0
     assert m["max_iarv_pct"] == max(v for k, v in m.items() if k.startswith("iarv_pct_"))
     # The bag touched the occupant and was held back by it: when the same bag deploying free

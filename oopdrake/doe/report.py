@@ -49,6 +49,8 @@ __all__ = ["default_responses", "metric_columns", "read_batch", "write_report"]
 BOOKKEEPING = (*LEAD_COLUMNS, *STATUS_COLUMNS, "point_type")
 _TEXT_COLUMNS = ("config", "label", "status", "reason", "folder")
 IARV_PREFIX = "iarv_pct_"
+RISK_PREFIX = "risk_ais3_"
+RISK_EXTRAPOLATED = "risk_ais3_extrapolated"
 MAX_IARV = "max_iarv_pct"
 #: The study flags runs reaching IARV_FLAG_PCT of an IARV (docs/study.md §6); 100 % is the IARV.
 FLAG_PCT = (IARV_FLAG_PCT, 100.0)
@@ -221,10 +223,11 @@ _NOT_DEFAULT = re.compile(
 
 def default_responses(runs: pd.DataFrame, factors: Sequence[Factor]) -> list[str]:
     """Metrics to fit by default: the injury criteria, per-rib deflections, %IARV and the bag's
-    peak pressure (not ``wall_*``, balance errors, ``iarv_pct_*`` or bookkeeping metrics)."""
+    peak pressure (not ``wall_*``, balance errors, ``iarv_pct_*``, the AIS3+ risks, which are
+    functions of the criteria, or bookkeeping metrics)."""
     return [c for c in metric_columns(runs, factors)
             if not c.startswith("wall_") and not _BALANCE.search(c)
-            and not c.startswith(IARV_PREFIX) and not _NOT_DEFAULT.search(c)]
+            and not c.startswith((IARV_PREFIX, RISK_PREFIX)) and not _NOT_DEFAULT.search(c)]
 
 
 # ----------------------------------------------------------------------------- fitting
@@ -471,6 +474,39 @@ def _iarv_blocks(factors: Sequence[Factor], runs: pd.DataFrame) -> list[Block]:
     return blocks
 
 
+def _risk_blocks(factors: Sequence[Factor], runs: pd.DataFrame) -> list[Block]:
+    """The AIS3+ probabilities of each run, extrapolated curves marked."""
+    regions = [c for c in ("head", "neck", "chest", "joint")
+               if f"{RISK_PREFIX}{c}" in runs.columns
+               and pd.to_numeric(runs[f"{RISK_PREFIX}{c}"], errors="coerce").notna().any()]
+    if not regions:
+        return []
+    blocks: list[Block] = [Heading(3, "Probability of an AIS3+ injury")]
+    rows = []
+    marked = set()
+    for _, r in runs.iterrows():
+        extrapolated = str(r.get(RISK_EXTRAPOLATED, "") or "")
+        extrapolated = set(extrapolated.split(",")) if extrapolated not in ("", "nan") else set()
+        row = [str(r["label"]), *[_num(r[f.key]) for f in factors], str(r["status"])]
+        for region in regions:
+            value = _float(r[f"{RISK_PREFIX}{region}"])
+            text = "n/a" if not math.isfinite(value) else f"{100 * value:.1f} %"
+            if region in extrapolated or (region == "joint" and extrapolated):
+                text += " *"
+                marked.add(region)
+            row.append(text)
+        rows.append(row)
+    blocks.append(Table(["label", *[f.key for f in factors], "status", *regions], rows))
+    blocks.append(Para(
+        "NHTSA NCAP risk curves (73 FR 40016, 2008; Eppinger et al. 1999): HIC15, Nij and the "
+        "peak upper-neck force, the peak chest deflection, and their joint probability 1 − Π(1 "
+        "− P). They were derived for adult Hybrid III dummies in frontal loading; * marks a "
+        "value taken from another dummy's curve (the children, the SID-IIs head and lateral "
+        "ribs, the 50th-percentile human model): an extrapolation, to rank designs rather than "
+        "to quote" + (f" (here: {', '.join(sorted(marked))})" if marked else "") + "."))
+    return blocks
+
+
 def _response_blocks(config: str, fit: ResponseFit, fig_dir: Path, rel: str,
                      labels: dict[str, str], eq_rows: list[dict[str, Any]]) -> list[Block]:
     blocks: list[Block] = [Heading(3, f"Response {fit.response}")]
@@ -647,6 +683,7 @@ def write_report(out_dir: str | Path, responses: Sequence[str] | None = None) ->
             blocks += _design_blocks(factors, sub)
             blocks += _run_blocks(factors, sub, chosen)
             blocks += _iarv_blocks(factors, sub)
+            blocks += _risk_blocks(factors, sub)
             if absent:
                 blocks.append(Para("Not fitted (no finite value in any ok run of this "
                                    f"configuration): {', '.join(absent)}."))

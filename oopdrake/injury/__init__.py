@@ -9,6 +9,8 @@ Plain numpy/scipy (no Drake).  Modules, one job each:
 * :mod:`~oopdrake.injury.constants` — per-dummy constants (:data:`DUMMY_CONSTANTS`)
 * :mod:`~oopdrake.injury.iarv` — IARV tables (:data:`IARVS`), :func:`percent_of_iarv`
 * :mod:`~oopdrake.injury.criteria` — CFC per criterion, :func:`compute_criteria`
+* :mod:`~oopdrake.injury.risk` — AIS3+ probabilities from the NCAP risk curves
+  (:func:`~oopdrake.injury.risk.ais3_risks`), extrapolations marked
 """
 
 from oopdrake.injury.constants import (
