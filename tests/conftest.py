@@ -60,8 +60,18 @@ SHARED_RUNS = ("twg_runs", "hiii3yo_corners", "heidelberg_sweep", "baseline",
                "child_pendulums", "replay", "free", "blocked")
 
 
+#: The modules whose simulations take most of the suite, started first so that in a parallel
+#: run (``-n 2``) the short tests fill in around them instead of waiting behind them.
+LONGEST_FIRST = ("test_scenarios", "test_reliability", "test_doe_batch")
+
+
 def pytest_collection_modifyitems(config, items) -> None:
-    """Group the tests of each shared simulation fixture (see SHARED_RUNS)."""
+    """Group the tests of each shared simulation fixture (see SHARED_RUNS); longest first."""
+    def rank(item) -> int:
+        name = item.module.__name__.rsplit(".", 1)[-1]
+        return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+
+    items.sort(key=rank)  # stable: the order within a module is kept
     for item in items:
         shared = [name for name in SHARED_RUNS if name in item.fixturenames]
         if shared:

@@ -421,6 +421,9 @@ def test_report_of_a_batch(baseline, tmp_path: Path) -> None:
     assert (equations.groupby("response").size() == 8).all()
     peak = equations[equations["response"] == "bag_peak_pressure_pa"].set_index("term")
     assert peak.loc["A", "coded"] > 0  # more gas, more pressure
-    assert html.count("data:image/png;base64,") == md.count("](figures/") > 0
-    for link in md.split("](")[1:]:
-        assert (out / link.split(")")[0]).is_file()
+    links = [part.split(")")[0] for part in md.split("](")[1:]]
+    embedded = [k for k in links if any(kind in k for kind in ("half_normal", "contour_",
+                                                               "cube"))]
+    assert html.count("data:image/png;base64,") == len(embedded) > 0  # the rest are linked
+    for link in links:
+        assert (out / link).is_file() and f'href="{link}"' in html
