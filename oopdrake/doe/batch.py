@@ -61,7 +61,8 @@ from oopdrake.atomic import write_text_atomic
 from oopdrake.doe.design import Design, Factor, load_design
 from oopdrake.errors import UserError
 from oopdrake.results import read_summary
-from oopdrake.yamltext import UniqueKeyLoader, number_text
+from oopdrake.yamltext import load as load_yaml
+from oopdrake.yamltext import number_text
 
 __all__ = [
     "BatchDesign",
@@ -125,8 +126,8 @@ def load_batch_design(path: str | Path) -> BatchDesign:
 
     path = Path(path)
     try:
-        raw = yaml.load(path.read_text(encoding="utf-8"), Loader=UniqueKeyLoader)  # noqa: S506
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        raw = load_yaml(path.read_text(encoding="utf-8"), str(path))
+    except (OSError, UnicodeDecodeError, UserError):
         raw = None  # load_design reports the problem in its own words
     if not isinstance(raw, dict) or "overrides" not in raw:
         return BatchDesign(load_design(path, validate_field=check_field))
