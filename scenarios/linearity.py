@@ -31,7 +31,7 @@ def study_factors() -> dict[str, tuple[str, float, float, str]]:
     from oopdrake.doe.batch import load_batch_design
 
     return {f.key: (f.field, f.low, f.high, f"{f.name} ({f.unit})" if f.unit else f.name)
-            for f in load_batch_design(DESIGN).factors}
+            for f in load_batch_design(DESIGN).design.factors}
 
 
 LEVELS = 5

@@ -37,3 +37,15 @@ def test_report_shows_our_r2_beside_the_study(tmp_path):
     header, rows = _linearity_rows(tmp_path)
     assert "R² peak VC (oopdrake)" in header
     assert rows[1][0].startswith("B") and rows[1][2] == "0.6" and rows[1][4] == "0.9"
+
+
+def test_sweeps_span_the_study_designs_factor_ranges():
+    """The sweeps take their fields and ranges from scenarios/paper_doe.yaml (the main job's
+    first command runs this before anything else)."""
+    from oopdrake.doe.batch import load_batch_design
+
+    design = load_batch_design(ROOT / "scenarios" / "paper_doe.yaml").design
+    factors = linearity.study_factors()
+    assert list(factors) == [f.key for f in design.factors]
+    for f in design.factors:
+        assert factors[f.key][:3] == (f.field, f.low, f.high)
