@@ -148,7 +148,8 @@ def test_head_acceleration_axes_in_free_fall(rpy, channel, value) -> None:
 def test_pushing_a_rib_inward_gives_positive_deflection(name, channel, force, side) -> None:
     spec = dummies.get(name)
     ch, *_ = _rig(name, forces=[(channel, force, (0, 0, 0))], gravity=False,
-                  free_joints=tuple(spec.deflection_joints.values()), struck_side=side)
+                  free_joints=(*spec.deflection_joints.values(), *spec.damping_joints),
+                  struck_side=side)
     expected = 100.0 / spec.rib_stiffness_n_per_m
     assert ch[f"{channel}_deflection_m"] == pytest.approx(expected, rel=0.03)
     assert abs(ch[f"{channel}_deflection_velocity_mps"]) < 1e-3
@@ -178,11 +179,6 @@ def test_thorax_pendulum_deflection_and_hysteresis_inside_part572(child_pendulum
     assert 0.65 <= r.hysteresis <= 0.85
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known: the linear spring-damper sternum is 20-40 % weak in force (3yo 479 N against "
-    "680-810 N, 6yo 781 N against 1150-1380 N while the deflection is in its corridor); no "
-    "stiffness, damping, flesh modulus or sternum mass in models/README.md's scan meets force, "
-    "deflection and hysteresis together"))
 @pytest.mark.parametrize("name", ["hiii_3yo", "hiii_6yo"])
 def test_thorax_pendulum_force_inside_part572(child_pendulums, name):
     """The probe force while the sternum deflection is inside its corridor ("within this

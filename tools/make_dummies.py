@@ -87,7 +87,10 @@ def to_sdf(lay: Layout) -> str:
             spring = (f"<spring_reference>0</spring_reference>"
                       f"<spring_stiffness>{_f(j.stiffness)}</spring_stiffness>")
         note = ""
-        if j.kind == "prismatic":
+        if j.kind == "prismatic" and j.stiffness == 0.0:
+            note = ("\n      <!-- dashpot of the rib damping material (Maxwell arm): the node"
+                    " joint's damping -->")
+        elif j.kind == "prismatic":
             note = (f"\n      <!-- spring {_f(j.stiffness)} N/m added as drake PrismaticSpring by"
                     " oopdrake.dummies.add_dummy (SDF cannot express it) -->")
         out.append(f"""    <joint name="{j.name}" type="{j.kind}">{note}
@@ -97,6 +100,17 @@ def to_sdf(lay: Layout) -> str:
         <limit><lower>{_f(j.lower)}</lower><upper>{_f(j.upper)}</upper></limit>
         <dynamics><damping>{_f(j.damping)}</damping>{spring}</dynamics></axis>
     </joint>""")
+    for node, rib, k1 in lay.maxwell_arms:
+        out.append(f"""    <!-- rib damping material (Maxwell arm): spring {_f(k1)} N/m from node
+         to rib; the two links start at one pose and slide on one axis -->
+    <drake:linear_bushing_rpy>
+      <drake:bushing_frameA>{node}</drake:bushing_frameA>
+      <drake:bushing_frameC>{rib}</drake:bushing_frameC>
+      <drake:bushing_torque_stiffness>0 0 0</drake:bushing_torque_stiffness>
+      <drake:bushing_torque_damping>0 0 0</drake:bushing_torque_damping>
+      <drake:bushing_force_stiffness>{_f(k1)} {_f(k1)} {_f(k1)}</drake:bushing_force_stiffness>
+      <drake:bushing_force_damping>0 0 0</drake:bushing_force_damping>
+    </drake:linear_bushing_rpy>""")
     out.append('    <frame name="h_point" attached_to="pelvis">'
                '<pose relative_to="__model__">0 0 0 0 0 0</pose></frame>')
     members = "".join(f"\n      <drake:member>{link.name}</drake:member>" for link in lay.links)

@@ -81,6 +81,19 @@ class DummySpec:
     myc_extension_nm: float | None = None
     condyle_offset_m: float | None = None
     iarvs: Mapping[str, float] | None = None
+    #: Maxwell arm of the rib damping material per channel (in the SDF: a node link on the
+    #: rib's axis behind a dashpot, ``<channel>_damping_joint``, and a bushing to the rib):
+    #: stiffness N/m (0 = none) and relaxation time s.
+    rib_viscoelastic_stiffness_n_per_m: float = 0.0
+    rib_viscoelastic_relaxation_s: float = 0.0
+
+    @property
+    def damping_joints(self) -> tuple[str, ...]:
+        """The node joints of the rib damping material's Maxwell arms (none without them)."""
+        if self.rib_viscoelastic_stiffness_n_per_m <= 0.0:
+            return ()
+        return tuple(j.removesuffix("_joint") + "_damping_joint"
+                     for j in self.deflection_joints.values())
 
     @property
     def channels(self) -> tuple[str, ...]:
@@ -152,6 +165,8 @@ def _spec(name: str) -> DummySpec:
         total_mass_kg=t.total_mass_kg,
         segment_masses_kg=MappingProxyType(dict(lay.segments)),
         sitting_height_m=t.sitting_height_m,
+        rib_viscoelastic_stiffness_n_per_m=t.rib_viscoelastic_stiffness_n_per_m,
+        rib_viscoelastic_relaxation_s=t.rib_viscoelastic_relaxation_s,
         end_stops=MappingProxyType({
             j.name: (j.stop_range_rad, j.stop_stiffness_nm_per_rad, j.stop_damping_nms_per_rad)
             for j in lay.joints if j.stop_range_rad > 0.0}),
@@ -232,3 +247,4 @@ def add_dummy(
         joint = plant.GetJointByName(joint_name, instance)
         plant.AddForceElement(PrismaticSpring(joint, 0.0, spec.rib_stiffness_n_per_m))
     return instance
+

@@ -85,6 +85,9 @@ class Layout:
     links: tuple[Link, ...]
     joints: tuple[JointSpec, ...]
     segments: dict[str, tuple[tuple[str, ...], float]] = field(default_factory=dict)
+    #: Viscoelastic rib arms (node link, rib link, spring k1 N/m): a bushing from the node to
+    #: the rib, the node sliding on the rib's axis through a dashpot (its joint's damping).
+    maxwell_arms: tuple[tuple[str, str, float], ...] = ()
 
 
 def ellipsoid_inertia(mass_kg: float, radii: Vec3) -> Vec3:
@@ -109,6 +112,7 @@ def make_layout(t: DummyTable) -> Layout:
     dmax = t.rib_max_deflection_m
     links: list[Link] = []
     joints: list[JointSpec] = []
+    arms: list[tuple[str, str, float]] = []
 
     def add_link(name: str, mass: float, com: Vec3, inertia: Vec3, geoms: list[Geom]) -> None:
         """Add a link; geometry poses are given in the model frame and made link-relative."""
@@ -193,6 +197,16 @@ def make_layout(t: DummyTable) -> Layout:
         joints.append(JointSpec(f"{ch.channel}_joint", "prismatic", "thoracic_spine", ch.channel,
                                 _r(com), axis, lower, upper, t.rib_damping_ns_per_m,
                                 t.rib_stiffness_n_per_m))
+        if t.rib_viscoelastic_stiffness_n_per_m > 0.0:
+            # The damping material's Maxwell arm: a light node on the rib's axis, from the
+            # spine through the dashpot k1·τ, tied to the rib by the spring k1.
+            node = f"{ch.channel}_damping_node"
+            add_virtual(node, com)
+            k1 = t.rib_viscoelastic_stiffness_n_per_m
+            joints.append(JointSpec(f"{ch.channel}_damping_joint", "prismatic", "thoracic_spine",
+                                    node, _r(com), axis, lower, upper,
+                                    k1 * t.rib_viscoelastic_relaxation_s))
+            arms.append((node, ch.channel, k1))
 
     # ---------------- neck and head -----------------
     hr = t.head_radii_m
@@ -314,7 +328,8 @@ def make_layout(t: DummyTable) -> Layout:
     segs: dict[str, tuple[tuple[str, ...], float]] = {
         "head": (("head",), t.head_kg),
         "neck": (("neck", "lower_neck_link", "upper_neck_link"), t.neck_kg),
-        "upper_torso": (("thoracic_spine", "lumbar_upper_link", *ribs), t.upper_torso_kg),
+        "upper_torso": (("thoracic_spine", "lumbar_upper_link", *ribs,
+                         *(node for node, _, _ in arms)), t.upper_torso_kg),
         "lower_torso": (("lumbar_spine", "lumbar_lower_link", "pelvis"), t.lower_torso_kg),
     }
     if t.torso_published_combined:
@@ -326,4 +341,4 @@ def make_layout(t: DummyTable) -> Layout:
         segs[f"lower_arm_{side}"] = ((f"lower_arm_{side}",), t.lower_arm_kg)
         segs[f"upper_leg_{side}"] = ((f"upper_leg_{side}", f"hip_link_{side}"), t.upper_leg_kg)
         segs[f"lower_leg_{side}"] = ((f"lower_leg_{side}",), t.lower_leg_kg)
-    return Layout(t, tuple(links), tuple(joints), segs)
+    return Layout(t, tuple(links), tuple(joints), segs, tuple(arms))

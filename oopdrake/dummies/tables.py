@@ -73,12 +73,18 @@ class DummyTable:
     torso_published_combined: bool = False
     #: Hip-pivot-to-knee-pivot length, m; None: 0.50 × sitting height (the adult proportion).
     upper_leg_length_m: float | None = None
+    #: Viscoelastic rib damping material (a Maxwell arm, spring k1 in series with a dashpot
+    #: k1·τ, beside the rib spring and damper; oopdrake.dummies.add_dummy): k1 N/m per
+    #: channel (0 = none) and its relaxation time τ, s.
+    rib_viscoelastic_stiffness_n_per_m: float = 0.0
+    rib_viscoelastic_relaxation_s: float = 0.0
 
     @property
     def upper_torso_core_kg(self) -> float:
         """Thoracic spine body mass: upper torso less ribs and the upper lumbar link."""
         ribs = sum(c.mass_kg for c in self.channels)
-        return self.upper_torso_kg - ribs - LINK_MASS_KG
+        nodes = len(self.channels) if self.rib_viscoelastic_stiffness_n_per_m > 0.0 else 0
+        return self.upper_torso_kg - ribs - (1 + nodes) * LINK_MASS_KG
 
     @property
     def pelvis_kg(self) -> float:
@@ -118,10 +124,10 @@ HIII_3YO = DummyTable(
     chest_depth_m=0.117,
     chest_width_m=0.20,
     channels=(ThoraxChannel("sternum", 0.38, 0.15),),
-    rib_stiffness_n_per_m=1.2e4,
-    rib_damping_ns_per_m=90.0,
+    rib_stiffness_n_per_m=1.5e4,
+    rib_damping_ns_per_m=10.0,
     rib_max_deflection_m=0.050,
-    rib_flesh_modulus_pa=1.5e5,
+    rib_flesh_modulus_pa=1.0e6,
     neck_flexion_nm_per_rad=15.0,
     lumbar_nm_per_rad=60.0,
     default_struck_side="front",
@@ -130,6 +136,8 @@ HIII_3YO = DummyTable(
     # NHTSA HIII 3yo physical data: buttock-knee 295 mm - hip pivot from the back line 62 mm
     # - knee pivot behind the knee front ~30 mm (assumption: half the knee depth).
     upper_leg_length_m=0.203,
+    rib_viscoelastic_stiffness_n_per_m=3.0e4,
+    rib_viscoelastic_relaxation_s=0.004,
 )
 
 # --- HIII 6-year-old (49 CFR 572 Subpart N); masses: NHTSA physical data, docs/study.md section 9.
@@ -152,14 +160,16 @@ HIII_6YO = DummyTable(
     chest_depth_m=0.143,
     chest_width_m=0.23,
     channels=(ThoraxChannel("sternum", 0.38, 0.20),),
-    rib_stiffness_n_per_m=1.6e4,
-    rib_damping_ns_per_m=165.0,
+    rib_stiffness_n_per_m=2.0e4,
+    rib_damping_ns_per_m=15.0,
     rib_max_deflection_m=0.060,
-    rib_flesh_modulus_pa=2.5e5,
+    rib_flesh_modulus_pa=1.0e6,
     neck_flexion_nm_per_rad=20.0,
     lumbar_nm_per_rad=90.0,
     default_struck_side="front",
     iso_code="Y7",
+    rib_viscoelastic_stiffness_n_per_m=4.5e4,
+    rib_viscoelastic_relaxation_s=0.004,
 )
 
 # --- SID-IIs (49 CFR 572 Subpart V), 5th percentile female side impact dummy.
