@@ -21,7 +21,11 @@ from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 from pydrake.systems.primitives import ConstantValueSource  # noqa: E402
 
 from oopdrake import dummies  # noqa: E402
-from oopdrake.dummies.qualification import CORRIDORS, run_thorax_pendulum  # noqa: E402
+from oopdrake.dummies.qualification import (  # noqa: E402
+    ABDOMEN_CORRIDORS,
+    CORRIDORS,
+    run_thorax_pendulum,
+)
 from oopdrake.sensors import add_dummy_sensors, channel_names  # noqa: E402
 
 G = 9.80665
@@ -150,7 +154,7 @@ def test_pushing_a_rib_inward_gives_positive_deflection(name, channel, force, si
     ch, *_ = _rig(name, forces=[(channel, force, (0, 0, 0))], gravity=False,
                   free_joints=(*spec.deflection_joints.values(), *spec.damping_joints),
                   struck_side=side)
-    expected = 100.0 / spec.rib_stiffness_n_per_m
+    expected = 100.0 / spec.rib_stiffness_n_per_m[channel]
     assert ch[f"{channel}_deflection_m"] == pytest.approx(expected, rel=0.03)
     assert abs(ch[f"{channel}_deflection_velocity_mps"]) < 1e-3
     for other in spec.channels:
@@ -195,6 +199,20 @@ def test_sid2s_thorax_without_arm_inside_572_196_corridor() -> None:
     print(f"sid2s: peak probe force {r.peak_force_n:.0f} N (corridor {c.force_n}), "
           f"rib_middle {1e3 * r.peak_deflection_m:.1f} mm, others "
           f"{ {k: round(1e3 * v, 1) for k, v in r.other_peak_deflections_m.items()} }")
+    assert c.force_n[0] <= r.peak_force_n <= c.force_n[1]
+    assert c.deflection_m[0] <= r.peak_deflection_m <= c.deflection_m[1]
+    for channel, (low, high) in c.other_deflections_m:
+        assert low <= r.other_peak_deflections_m[channel] <= high, channel
+
+
+def test_sid2s_abdomen_without_arm_inside_572_197_corridor() -> None:
+    """49 CFR 572.197: 13.97 kg probe (Ø 76.2 mm) at 4.3 m/s on the abdominal ribs, struck-
+    side arm raised; probe deceleration 12-16 g and both abdominal ribs in their corridors."""
+    c = ABDOMEN_CORRIDORS["sid2s"]
+    r = run_thorax_pendulum("sid2s", corridor=c)
+    print(f"sid2s abdomen: peak probe force {r.peak_force_n:.0f} N (corridor {c.force_n}), "
+          f"abdomen_upper {1e3 * r.peak_deflection_m:.1f} mm, abdomen_lower "
+          f"{1e3 * r.other_peak_deflections_m['abdomen_lower']:.1f} mm")
     assert c.force_n[0] <= r.peak_force_n <= c.force_n[1]
     assert c.deflection_m[0] <= r.peak_deflection_m <= c.deflection_m[1]
     for channel, (low, high) in c.other_deflections_m:

@@ -63,7 +63,7 @@ class DummySpec:
     deflection_sign: Mapping[str, float]  #: channel -> +1 / -1 (see class docstring)
     deflection_axis: str  #: "lateral" or "anterior-posterior"
     struck_side: str  #: "left" / "right" (lateral) or "front" (sternum)
-    rib_stiffness_n_per_m: float
+    rib_stiffness_n_per_m: Mapping[str, float]  #: channel -> spring rate, N/m
     rib_damping_ns_per_m: float
     total_mass_kg: float  #: published total mass the model reproduces
     segment_masses_kg: Mapping[str, tuple[tuple[str, ...], float]]  #: segment -> (bodies, kg)
@@ -160,7 +160,7 @@ def _spec(name: str) -> DummySpec:
         deflection_sign=MappingProxyType({c: sign for c in channels}),
         deflection_axis="lateral" if lateral else "anterior-posterior",
         struck_side=side,
-        rib_stiffness_n_per_m=t.rib_stiffness_n_per_m,
+        rib_stiffness_n_per_m=MappingProxyType({c.channel: c.stiffness(t) for c in t.channels}),
         rib_damping_ns_per_m=t.rib_damping_ns_per_m,
         total_mass_kg=t.total_mass_kg,
         segment_masses_kg=MappingProxyType(dict(lay.segments)),
@@ -243,8 +243,8 @@ def add_dummy(
         (instance,) = parser.AddModelsFromString(text, "sdf")
     else:
         (instance,) = parser.AddModels(url=spec.package_uri)
-    for joint_name in spec.deflection_joints.values():
+    for channel, joint_name in spec.deflection_joints.items():
         joint = plant.GetJointByName(joint_name, instance)
-        plant.AddForceElement(PrismaticSpring(joint, 0.0, spec.rib_stiffness_n_per_m))
+        plant.AddForceElement(PrismaticSpring(joint, 0.0, spec.rib_stiffness_n_per_m[channel]))
     return instance
 

@@ -196,7 +196,7 @@ def make_layout(t: DummyTable) -> Layout:
         add_link(ch.channel, ch.mass_kg, com, inertia, rib_geoms)
         joints.append(JointSpec(f"{ch.channel}_joint", "prismatic", "thoracic_spine", ch.channel,
                                 _r(com), axis, lower, upper, t.rib_damping_ns_per_m,
-                                t.rib_stiffness_n_per_m))
+                                ch.stiffness(t)))
         if t.rib_viscoelastic_stiffness_n_per_m > 0.0:
             # The damping material's Maxwell arm: a light node on the rib's axis, from the
             # spine through the dashpot k1·τ, tied to the rib by the spring k1.

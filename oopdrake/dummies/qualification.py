@@ -65,6 +65,18 @@ CORRIDORS: dict[str, PendulumCorridor] = {
 }
 
 
+#: Abdomen pendulum tests (the probe on the abdominal ribs), by dummy.
+ABDOMEN_CORRIDORS: dict[str, PendulumCorridor] = {
+    # Abdomen without arm: the probe (13.97 kg, Ø 76.2 mm) at 4.3 m/s centred on the upper
+    # abdominal rib, the arm raised; probe deceleration 12-16 g (1644-2192 N at 13.97 kg).
+    "sid2s": PendulumCorridor(13.97, 0.0762, 4.3, "abdomen_upper", (0.036, 0.047),
+                              (13.97 * 12 * G_MPS2, 13.97 * 16 * G_MPS2),
+                              "49 CFR 572.197 (Subpart V)",
+                              (("abdomen_lower", (0.033, 0.044)),),
+                              (("shoulder_flex_joint_l", -170.0),)),
+}
+
+
 @dataclass(frozen=True)
 class PendulumResult:
     time_s: np.ndarray

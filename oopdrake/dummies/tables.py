@@ -27,6 +27,13 @@ class ThoraxChannel:
     channel: str  #: channel name, e.g. "rib_upper", "sternum", "rib4"
     z_frac: float  #: height of the rib level above the H-point, as a fraction of sitting height
     mass_kg: float  #: moving (rib/sternum + its flesh) mass, booked against the upper torso
+    #: This channel's spring rate, N/m, where it differs from the dummy's rib_stiffness_n_per_m.
+    stiffness_n_per_m: float | None = None
+
+    def stiffness(self, table: DummyTable) -> float:
+        """The channel's spring rate, N/m."""
+        return table.rib_stiffness_n_per_m if self.stiffness_n_per_m is None else (
+            self.stiffness_n_per_m)
 
 
 @dataclass(frozen=True)
@@ -199,8 +206,10 @@ SID2S = DummyTable(
         ThoraxChannel("rib_upper", 0.44, 0.30),
         ThoraxChannel("rib_middle", 0.395, 0.30),
         ThoraxChannel("rib_lower", 0.35, 0.30),
-        ThoraxChannel("abdomen_upper", 0.29, 0.25),
-        ThoraxChannel("abdomen_lower", 0.245, 0.25),
+        # 49 CFR 572.197 (abdomen without arm) fits 23 kN/m, stiffer than the thoracic ribs'
+        # 17 kN/m fitted to 572.196 (models/README.md, pendulum table).
+        ThoraxChannel("abdomen_upper", 0.29, 0.25, stiffness_n_per_m=2.3e4),
+        ThoraxChannel("abdomen_lower", 0.245, 0.25, stiffness_n_per_m=2.3e4),
     ),
     rib_stiffness_n_per_m=1.7e4,
     rib_damping_ns_per_m=15.0,
