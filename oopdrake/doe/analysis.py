@@ -47,10 +47,14 @@ __all__ = [
     "format_equation",
     "full_terms",
     "hierarchical_closure",
+    "is_square",
     "lenth",
     "missing_parents",
+    "model_terms",
     "parse_terms",
+    "quadratic_terms",
     "reduced_terms",
+    "term_factors",
 ]
 
 _Y = "_response"
@@ -72,7 +76,36 @@ def _finite(x: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
+#: Suffix of a squared (quadratic) term: ``A^2``.
+SQUARE = "^2"
+#: Named models (Design-Expert's model orders) accepted as a term list.
+MODEL_ORDERS = ("linear", "2fi", "quadratic")
+
+
+def is_square(term: str) -> bool:
+    """True for a squared term such as ``A^2``."""
+    return term.endswith(SQUARE)
+
+
+def term_factors(term: str) -> list[str]:
+    """The factor keys a term multiplies, with repeats: ``A:B`` → [A, B], ``A^2`` → [A, A]."""
+    if is_square(term):
+        return [term[: -len(SQUARE)]] * 2
+    return term.split(":")
+
+
+def _parents(term: str) -> list[str]:
+    """The lower-order terms hierarchy asks for: ``A:B:C`` → A, B, C, A:B, ...; ``A^2`` → A."""
+    if is_square(term):
+        return [term[: -len(SQUARE)]]
+    parts = term.split(":")
+    return [":".join(c) for order in range(1, len(parts))
+            for c in itertools.combinations(parts, order)]
+
+
 def _term_key(term: str, keys: Sequence[str]) -> tuple[int, tuple[int, ...]]:
+    if is_square(term):  # squares after every interaction, as Design-Expert lists them
+        return (len(keys) + 1, (keys.index(term[: -len(SQUARE)]),))
     idx = tuple(sorted(keys.index(p) for p in term.split(":")))
     return (len(idx), idx)
 
@@ -90,17 +123,35 @@ def full_terms(keys: Sequence[str]) -> list[str]:
     ]
 
 
+def quadratic_terms(keys: Sequence[str]) -> list[str]:
+    """The full quadratic model: main effects, two-factor interactions and squares."""
+    keys = list(keys)
+    return ([*keys, *(":".join(c) for c in itertools.combinations(keys, 2))]
+            + [f"{k}{SQUARE}" for k in keys])
+
+
+def model_terms(order: str, keys: Sequence[str]) -> list[str]:
+    """The terms of a named model: ``linear``, ``2fi`` or ``quadratic``."""
+    keys = list(keys)
+    if order == "linear":
+        return keys
+    if order == "2fi":
+        return [*keys, *(":".join(c) for c in itertools.combinations(keys, 2))]
+    if order == "quadratic":
+        return quadratic_terms(keys)
+    raise UserError(f"model {order!r}: allowed {', '.join(MODEL_ORDERS)}")
+
+
+def _key_set(term: str) -> frozenset[str]:
+    return frozenset([term]) if is_square(term) else frozenset(term.split(":"))
+
+
 def missing_parents(terms: Sequence[str]) -> dict[str, list[str]]:
     """``{term: [missing parent terms]}`` for the terms that break model hierarchy."""
-    present = {frozenset(t.split(":")) for t in terms}
+    present = {_key_set(t) for t in terms}
     missing: dict[str, list[str]] = {}
     for term in terms:
-        parts = term.split(":")
-        lacking = []
-        for order in range(1, len(parts)):
-            for combo in itertools.combinations(parts, order):
-                if frozenset(combo) not in present:
-                    lacking.append(":".join(combo))
+        lacking = [p for p in _parents(term) if _key_set(p) not in present]
         if lacking:
             missing[term] = lacking
     return missing
@@ -111,10 +162,9 @@ def hierarchical_closure(terms: Sequence[str], keys: Sequence[str]) -> list[str]
     keys = list(keys)
     closed: set[str] = set()
     for term in terms:
-        parts = term.split(":")
-        for order in range(1, len(parts) + 1):
-            for combo in itertools.combinations(parts, order):
-                closed.add(_canonical(combo, keys))
+        closed.add(term if is_square(term) else _canonical(term.split(":"), keys))
+        closed.update(p if is_square(p) else _canonical(p.split(":"), keys)
+                      for p in _parents(term))
     return sorted(closed, key=lambda t: _term_key(t, keys))
 
 
@@ -133,13 +183,27 @@ def parse_terms(
     keys = list(keys)
     if terms is None or (isinstance(terms, str) and not terms.strip()):
         return full_terms(keys)
+    if isinstance(terms, str) and terms.strip().lower() in MODEL_ORDERS:
+        return model_terms(terms.strip().lower(), keys)
     text = terms if isinstance(terms, str) else " + ".join(terms)
+    # A^2 (a square) is not patsy: read it as a placeholder factor, map it back below.
+    squares: dict[str, str] = {}
+
+    def square(match: re.Match) -> str:
+        key = match.group(1)
+        if key not in keys:
+            raise UserError(f"terms {text!r}: {key!r} in {key}^2 is not a factor; factors: "
+                            f"{', '.join(keys)}")
+        squares[f"{key}__sq"] = f"{key}{SQUARE}"
+        return f"{key}__sq"
+
+    patsy_text = re.sub(r"(?<![\w)])([A-Za-z][A-Za-z0-9_]*)\s*\^\s*2\b", square, text)
     if "~" in text:
         raise UserError(
             f"terms {text!r}: give only the right-hand side, e.g. 'A+B+C+A:B' (no '~')"
         )
     try:
-        desc = ModelDesc.from_formula("~ " + text)
+        desc = ModelDesc.from_formula("~ " + patsy_text)
     except PatsyError as exc:
         raise UserError(f"terms {text!r}: cannot parse ({exc.message})") from None
     if not any(len(t.factors) == 0 for t in desc.rhs_termlist):
@@ -150,8 +214,14 @@ def parse_terms(
         if not term.factors:
             continue
         parts: list[str] = []
+        if len(term.factors) == 1 and term.factors[0].code.strip() in squares:
+            result.add(squares[term.factors[0].code.strip()])
+            continue
         for fac in term.factors:
             code = fac.code.strip()
+            if code in squares:
+                raise UserError(f"terms {text!r}: a square enters only on its own "
+                                f"({squares[code]}), not in an interaction")
             if code in keys:
                 parts.append(code)
             elif single_chars and code and all(c in keys for c in code) and len(set(code)) == len(
@@ -336,7 +406,7 @@ class FitResult:
         total: Any = self.coded["Intercept"]
         for term in self.terms:
             value: Any = self.coded[term]
-            for part in term.split(":"):
+            for part in term_factors(term):
                 value = value * coded[part]
             total = total + value
         return total
@@ -372,7 +442,7 @@ class FitResult:
         na = "n/a"
 
         def num(x: float | None, fmt: str = ".4g") -> str:
-            return na if x is None else format(x, fmt)
+            return na if x is None or not math.isfinite(x) else format(x, fmt)
 
         lines = [
             f"Response {self.response}: {self.n_runs} runs, model {self.formula}, "
@@ -448,7 +518,10 @@ def format_equation(
             continue
         b = float(b)
         sign = f" {minus} " if b < 0 else " + "
-        text += f"{sign}{_fmt_coef(abs(b), sig)}{times}{term.replace(':', times)}"
+        name = term.replace(":", times)
+        if unicode and is_square(term):
+            name = name[: -len(SQUARE)] + "²"
+        text += f"{sign}{_fmt_coef(abs(b), sig)}{times}{name}"
     return f"{response} = {text}"
 
 
@@ -506,21 +579,57 @@ def _first_aliased(exog: np.ndarray, names: Sequence[str]) -> str | None:
     return None
 
 
-def _ols(formula: str, frame: pd.DataFrame) -> Any:
+def _column(term: str) -> str:
+    """The model-frame column (patsy name) of a term: ``A^2`` → ``A__sq``."""
+    return f"{term[: -len(SQUARE)]}__sq" if is_square(term) else term
+
+
+@dataclass
+class _Ols:
+    """An OLS fit with its coefficients and standard errors named by term (``A^2``)."""
+
+    fit: Any
+    params: pd.Series
+    bse: pd.Series
+
+    @property
+    def model(self) -> Any:
+        return self.fit.model
+
+    @property
+    def df_resid(self) -> float:
+        return self.fit.df_resid
+
+    @property
+    def resid(self) -> Any:
+        return self.fit.resid
+
+
+def _ols(y: np.ndarray, values: Mapping[str, np.ndarray], terms: Sequence[str]) -> _Ols:
+    """OLS of y on the terms (factor values given per key; squares computed here), with the
+    parameters named by term (``A^2``, not the model frame's ``A__sq``)."""
+    frame = pd.DataFrame(dict(values))
+    for term in terms:
+        if is_square(term):
+            key = term[: -len(SQUARE)]
+            frame[_column(term)] = np.asarray(values[key], dtype=float) ** 2
+    frame[_Y] = y
+    formula = f"{_Y} ~ {' + '.join(_column(t) for t in terms) if terms else '1'}"
+    back = {_column(t): t for t in terms}
     with warnings.catch_warnings():  # rank and zero-df cases are checked and reported here
         warnings.simplefilter("ignore")
-        return smf.ols(formula, data=frame).fit()
+        res = smf.ols(formula, data=frame).fit()
+        names = [back.get(n, n) for n in res.params.index]
+        return _Ols(res, pd.Series(np.asarray(res.params), index=names),
+                    pd.Series(np.asarray(res.bse), index=names))
 
 
 def _coded_fit(
     y: np.ndarray, coded: dict[str, np.ndarray], terms: Sequence[str], response: str
 ) -> tuple[Any, np.ndarray]:
-    frame = pd.DataFrame(coded)
-    frame[_Y] = y
-    formula = f"{_Y} ~ {' + '.join(terms) if terms else '1'}"
-    res = _ols(formula, frame)
+    res = _ols(y, coded, terms)
     exog = np.asarray(res.model.exog, dtype=float)
-    names = list(res.model.exog_names)
+    names = list(res.params.index)
     n, p = exog.shape
     if n < p:
         raise UserError(
@@ -539,7 +648,7 @@ def _coded_fit(
 def _effects(
     res: Any, exog: np.ndarray, y: np.ndarray, terms: Sequence[str], pse: float | None
 ) -> list[Effect]:
-    names = list(res.model.exog_names)
+    names = list(res.params.index)
     xtx_inv = np.linalg.inv(exog.T @ exog)
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     df_resid = int(round(res.df_resid))
@@ -554,17 +663,20 @@ def _effects(
             if se is not None and se > 0:
                 t = b / se
                 p = float(2.0 * stats.t.sf(abs(t), df_resid))
+        # A square's coefficient is its whole change from the centre to either edge: it has
+        # no two-level effect (NaN, shown n/a).
+        effect = math.nan if is_square(term) else 2.0 * b
         out.append(
             Effect(
                 term=term,
                 coded_coef=b,
-                effect=2.0 * b,
+                effect=effect,
                 sum_sq=ss,
                 pct_contribution=100.0 * ss / ss_tot if ss_tot > 0 else None,
                 std_err=None if se is None else 2.0 * se,
                 t=t,
                 p_value=p,
-                t_lenth=(2.0 * b / pse) if pse else None,
+                t_lenth=(effect / pse) if pse and not is_square(term) else None,
             )
         )
     return out
@@ -665,9 +777,7 @@ def fit_response(
         screening if screen_terms is term_list else _effects(res_c, exog, y, term_list, pse)
     )
 
-    frame_a = pd.DataFrame(actual)
-    frame_a[_Y] = y
-    res_a = _ols(f"{_Y} ~ {' + '.join(term_list) if term_list else '1'}", frame_a)
+    res_a = _ols(y, actual, term_list)
     names = ["Intercept", *term_list]
     coded_coefs = {t: float(res_c.params[t]) for t in names}
     actual_coefs = {t: float(res_a.params[t]) for t in names}

@@ -597,6 +597,7 @@ def design_record(batch: BatchDesign, specs: Sequence[RunSpec]) -> dict[str, Any
         "design_file": str(design.path),
         "design": design.design,
         "center_points": design.center_points,
+        "points": design.points,
         "seed": design.seed,
         "overrides": list(batch.overrides),
         "factors": [dataclasses.asdict(f) for f in design.factors],

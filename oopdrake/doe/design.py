@@ -1,12 +1,25 @@
-"""Two-level full factorial designs: factors, run tables in Yates order, design files.
+"""Designs of experiments: factors, run tables, design files.
 
-No Drake here: plain numpy / pandas / PyYAML. The scenario layer checks that a factor's ``field``
-exists by passing ``validate_field`` to :func:`load_design`.
+* ``full_factorial``: the two-level 2^k in Yates standard order (screening), centre points
+  optional.
+* ``face_centered_ccd``: the 2^k cube (same labels, so a finished 2^k batch in the same folder is
+  reused by resume), the 2k axial points at ±1 on one factor (``axial_A-`` ...) and centre
+  points (default 1: a deterministic simulator gives the same number at every centre). Face
+  centred (α = 1), so every point stays inside the factor ranges.
+* ``box_behnken``: the edge mid-points (±1, ±1 on two factors, 0 on the rest; ``edge_A-B+``
+  ...) and centre points (default 1); needs at least 3 factors.
+* ``latin_hypercube`` / ``sobol``: ``points`` space-filling points inside the ranges
+  (``scipy.stats.qmc``, scrambled, seeded by ``seed``), labelled ``lhs_1`` / ``sobol_1`` ...
+
+The CCD's axial block and the Box–Behnken points come from ``pydoe``. No Drake here: plain
+numpy / pandas / PyYAML. The scenario layer checks that a factor's ``field`` exists by passing
+``validate_field`` to :func:`load_design`.
 
 Design file (YAML)::
 
-    design: full_factorial          # the only type so far: 2^k, centre points optional
-    center_points: 0                # optional, integer >= 0 (default 0)
+    design: full_factorial          # or face_centered_ccd, box_behnken, latin_hypercube, sobol
+    center_points: 0                # optional, integer >= 0 (default 0; 1 for CCD and BBD)
+    points: 16                      # latin_hypercube / sobol only: number of points
     seed: 1                         # optional, integer >= 0; omitted -> run in standard order
     factors:
       A: {field: airbag.mass_flow_scale, low: 1.4, high: 9.0, name: mass flow rate scale}
@@ -23,6 +36,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,15 +53,23 @@ __all__ = [
     "DESIGN_TYPES",
     "Design",
     "Factor",
+    "box_behnken",
+    "face_centered_ccd",
     "full_factorial",
+    "space_filling",
     "load_design",
     "randomized_run_order",
     "yates_labels",
 ]
 
-DESIGN_TYPES = ("full_factorial",)
+DESIGN_TYPES = ("full_factorial", "face_centered_ccd", "box_behnken", "latin_hypercube", "sobol")
+#: Designs with a ``points`` count (space-filling) and the label prefix of their points.
+SPACE_FILLING = {"latin_hypercube": "lhs", "sobol": "sobol"}
+#: Default centre points per design type (one is enough for a deterministic simulator).
+DEFAULT_CENTER_POINTS = {"full_factorial": 0, "face_centered_ccd": 1, "box_behnken": 1,
+                         "latin_hypercube": 0, "sobol": 0}
 _FACTOR_KEY = re.compile(r"^[A-Z]$")
-_TOP_KEYS = ("design", "center_points", "seed", "factors", "configurations")
+_TOP_KEYS = ("design", "center_points", "points", "seed", "factors", "configurations")
 _FACTOR_KEYS = ("field", "low", "high", "name", "unit")
 _MAX_FACTORS = 15
 
@@ -164,6 +186,98 @@ def full_factorial(factors: Sequence[Factor], center_points: int = 0) -> pd.Data
     return pd.DataFrame(data)
 
 
+def _point_table(factors: Sequence[Factor], coded: np.ndarray, labels: Sequence[str],
+                 point_types: Sequence[str]) -> pd.DataFrame:
+    """A run table (the columns of :func:`full_factorial`) from coded points, one row each."""
+    data: dict[str, Any] = {
+        "std_order": np.arange(1, len(labels) + 1),
+        "label": list(labels),
+        "point_type": list(point_types),
+    }
+    for j, f in enumerate(factors):
+        data[f"{f.key}_coded"] = coded[:, j].astype(float)
+    for j, f in enumerate(factors):
+        data[f.key] = f.to_actual(coded[:, j])
+    return pd.DataFrame(data)
+
+
+def _signed(key: str, coded: float) -> str:
+    return f"{key}{'-' if coded < 0 else '+'}"
+
+
+def _check_center_points(center_points: Any) -> int:
+    if isinstance(center_points, bool) or not isinstance(center_points, int | np.integer):
+        raise UserError(f"center_points = {center_points!r} must be an integer >= 0")
+    if center_points < 0:
+        raise UserError(f"center_points = {center_points} must be an integer >= 0")
+    return int(center_points)
+
+
+def face_centered_ccd(factors: Sequence[Factor], center_points: int = 1) -> pd.DataFrame:
+    """Face-centred central composite design: the 2^k cube in Yates order (the labels and
+    levels of :func:`full_factorial`), the 2k axial points ``axial_A-``, ``axial_A+``, ...
+    (±1 on one factor, 0 on the others), then the centre points."""
+    from pydoe import ccdesign
+
+    _check_factor_list(factors)
+    center_points = _check_center_points(center_points)
+    cube = full_factorial(factors, 0)
+    keys = [f.key for f in factors]
+    points = ccdesign(len(factors), center=(0, 0), face="ccf")
+    axial = points[np.count_nonzero(points, axis=1) == 1]
+    axial_labels = [f"axial_{_signed(keys[int(np.flatnonzero(p)[0])], p[np.flatnonzero(p)[0]])}"
+                    for p in axial]
+    coded = np.vstack([cube[[f"{k}_coded" for k in keys]].to_numpy(), axial,
+                       np.zeros((center_points, len(keys)))])
+    labels = list(cube["label"]) + axial_labels + ["center"] * center_points
+    kinds = ["factorial"] * len(cube) + ["axial"] * len(axial) + ["center"] * center_points
+    return _point_table(factors, coded, labels, kinds)
+
+
+def box_behnken(factors: Sequence[Factor], center_points: int = 1) -> pd.DataFrame:
+    """Box–Behnken design (k >= 3): every pair of factors at (±1, ±1) with the others at 0
+    (``edge_A-B+`` ...), then the centre points."""
+    from pydoe import bbdesign
+
+    _check_factor_list(factors)
+    center_points = _check_center_points(center_points)
+    if len(factors) < 3:
+        raise UserError(f"a Box-Behnken design needs at least 3 factors, got {len(factors)}")
+    keys = [f.key for f in factors]
+    edges = bbdesign(len(factors), center=0)
+    labels = ["edge_" + "".join(_signed(keys[j], p[j]) for j in np.flatnonzero(p))
+              for p in edges]
+    coded = np.vstack([edges, np.zeros((center_points, len(keys)))])
+    return _point_table(factors, coded, labels + ["center"] * center_points,
+                        ["edge"] * len(edges) + ["center"] * center_points)
+
+
+def space_filling(factors: Sequence[Factor], kind: str, points: int,
+                  seed: int | None = None) -> pd.DataFrame:
+    """``points`` space-filling points inside the factor ranges: a Latin hypercube or a
+    scrambled Sobol' sequence (``scipy.stats.qmc``, seeded: the same seed gives the same
+    points), labelled ``lhs_1`` / ``sobol_1`` ..."""
+    from scipy.stats import qmc
+
+    _check_factor_list(factors)
+    if kind not in SPACE_FILLING:
+        raise UserError(f"design = {kind!r} is not space-filling; allowed: "
+                        f"{', '.join(SPACE_FILLING)}")
+    k = len(factors)
+    if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < k + 1:
+        raise UserError(f"points = {points!r} must be an integer >= {k + 1} (one more than the "
+                        "number of factors)")
+    rng = np.random.default_rng(0 if seed is None else int(seed))
+    engine = (qmc.LatinHypercube(d=k, rng=rng) if kind == "latin_hypercube"
+              else qmc.Sobol(d=k, scramble=True, rng=rng))
+    with warnings.catch_warnings():  # Sobol' balance wants 2^m points; any count is allowed
+        warnings.simplefilter("ignore", UserWarning)
+        unit = engine.random(int(points))
+    prefix = SPACE_FILLING[kind]
+    return _point_table(factors, 2.0 * unit - 1.0, [f"{prefix}_{i + 1}" for i in range(points)],
+                        ["space_filling"] * int(points))
+
+
 def randomized_run_order(n: int, seed: int) -> np.ndarray:
     """A deterministic random permutation of ``range(n)`` (0-based row indices).
 
@@ -187,11 +301,23 @@ class Design:
     center_points: int = 0
     seed: int | None = None
     configurations: list[Path] = field(default_factory=list)
+    #: Number of points of a space-filling design (latin_hypercube, sobol); else 0.
+    points: int = 0
 
     @property
     def n_runs(self) -> int:
-        """Runs per configuration (2^k plus centre points)."""
-        return 2 ** len(self.factors) + self.center_points
+        """Runs per configuration."""
+        return len(self.points_table())
+
+    def points_table(self) -> pd.DataFrame:
+        """The design's run table in standard order (no run order column)."""
+        if self.design == "full_factorial":
+            return full_factorial(self.factors, self.center_points)
+        if self.design == "face_centered_ccd":
+            return face_centered_ccd(self.factors, self.center_points)
+        if self.design == "box_behnken":
+            return box_behnken(self.factors, self.center_points)
+        return space_filling(self.factors, self.design, self.points, self.seed)
 
     def factor(self, key: str) -> Factor:
         """The factor with this key."""
@@ -216,9 +342,9 @@ class Design:
 
     def table(self) -> pd.DataFrame:
         """The run table in standard order plus a 1-based ``run_order`` column."""
-        table = full_factorial(self.factors, self.center_points)
-        position = np.empty(self.n_runs, dtype=int)
-        position[self.run_order()] = np.arange(1, self.n_runs + 1)
+        table = self.points_table()
+        position = np.empty(len(table), dtype=int)
+        position[self.run_order()] = np.arange(1, len(table) + 1)
         table.insert(1, "run_order", position)
         return table
 
@@ -371,10 +497,21 @@ def load_design(
             f"{path}: design = {design_type!r} is not supported; allowed: "
             f"{', '.join(DESIGN_TYPES)}"
         )
-    center_points = _nonneg_int(path, "center_points", data.get("center_points", 0))
+    center_points = _nonneg_int(path, "center_points",
+                                data.get("center_points", DEFAULT_CENTER_POINTS[design_type]))
     seed = data.get("seed")
     if seed is not None:
         seed = _nonneg_int(path, "seed", seed)
+    points = 0
+    if design_type in SPACE_FILLING:
+        if "points" not in data:
+            raise UserError(f"{path}: points is missing; design {design_type} needs the number "
+                            "of points (an integer >= the number of factors + 1)")
+        points = _nonneg_int(path, "points", data["points"])
+        if "center_points" in data:
+            raise UserError(f"{path}: center_points does not apply to design {design_type}")
+    elif "points" in data:
+        raise UserError(f"{path}: points applies only to designs {', '.join(SPACE_FILLING)}")
 
     if "factors" not in data:
         raise UserError(f"{path}: factors is missing; give a mapping such as A: {{field: ...}}")
@@ -410,11 +547,17 @@ def load_design(
             "scenario file paths"
         )
     configurations = [_resolve_configuration(path, i, c) for i, c in enumerate(raw_configs)]
-    return Design(
+    design = Design(
         path=path,
         design=design_type,
         factors=factors,
         center_points=center_points,
         seed=seed,
         configurations=configurations,
+        points=points,
     )
+    try:
+        design.points_table()
+    except UserError as exc:
+        raise UserError(f"{path}: {exc}") from None
+    return design

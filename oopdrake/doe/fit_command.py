@@ -3,7 +3,8 @@
 Example::
 
     oopdrake fit runs.csv --factor A=1.4:9.0 --factor B=14:50 --factor C=0:0.01 \\
-        --response peak_rib_mm [--terms "A+B+C+A:B+A:C"] [--json]
+        --response peak_rib_mm [--terms "A+B+C+A:B+A:C" | --terms quadratic] [--json]
+    oopdrake fit runs.csv --factor ... --response peak_rib_mm --fit-summary
 
 Every input mistake raises :class:`oopdrake.errors.UserError` (the CLI prints it as one line and
 exits with code 2); :func:`run` returns 0 on success.
@@ -21,6 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from oopdrake.doe.analysis import FitResult, fit_reduced, fit_response
+from oopdrake.doe.rsm import fit_summary, format_fit_summary
 from oopdrake.errors import UserError
 
 __all__ = ["configure_parser", "parse_factor", "read_runs", "run"]
@@ -31,8 +33,9 @@ _FACTOR_SPEC = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_]*)\s*=\s*(.+?)\s*$")
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Add the ``fit`` arguments to ``parser`` (a sub-parser made by the CLI)."""
     parser.description = (
-        "Fit a response of a two-level factorial run table on its factors (coded and actual "
-        "units): equations, effects, Lenth's PSE/ME/SME, R-squared and ANOVA."
+        "Fit a response of a run table on its factors (coded and actual units): equations, "
+        "effects, Lenth's PSE/ME/SME, R-squared and ANOVA; --fit-summary compares the linear, "
+        "two-factor-interaction and quadratic models."
     )
     parser.add_argument("runs", type=Path, metavar="RUNS.csv",
                         help="run table: one column per factor (actual values) and responses")
@@ -44,11 +47,15 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
                         help="response column to fit")
     model = parser.add_mutually_exclusive_group()
     model.add_argument("--terms", default=None, metavar="TERMS",
-                       help="model terms (patsy), e.g. 'A+B+C+A:B+A:C' or 'A*B+C'; "
-                            "default: the full model with all interactions")
+                       help="model terms (patsy), e.g. 'A+B+C+A:B+A:C', 'A*B+C' or with "
+                            "squares 'A+B+A:B+A^2', or a named model: linear, 2fi, "
+                            "quadratic; default: the full model with all interactions")
     model.add_argument("--reduce", choices=("me", "sme"), default=None,
                        help="fit the hierarchical reduced model: effects with |effect| above "
                             "Lenth's ME (or SME) plus the parents hierarchy needs")
+    model.add_argument("--fit-summary", action="store_true",
+                       help="compare the linear, 2FI and quadratic models (sequential F, "
+                            "adjusted and predicted R-squared, PRESS) instead of fitting one")
     parser.add_argument("--add-parents", action="store_true",
                         help="add the parent terms a non-hierarchical --terms list lacks "
                              "(default: report an error)")
@@ -159,6 +166,18 @@ def run(args: argparse.Namespace) -> int:
         if key not in runs.columns:
             cols = ", ".join(runs.columns)
             raise UserError(f"{args.runs}: no column {key!r} (columns: {cols})")
+    if getattr(args, "fit_summary", False):
+        try:
+            rows = fit_summary(runs, factors, args.response)
+        except UserError as exc:
+            raise UserError(f"{args.runs}: {exc}") from None
+        if getattr(args, "json", False):
+            print(json.dumps({"response": args.response,
+                              "models": [r.to_dict() for r in rows]}, indent=2,
+                             allow_nan=False))
+        else:
+            print(format_fit_summary(args.response, rows, unicode=_can_encode("²")))
+        return 0
     try:
         reduce = getattr(args, "reduce", None)
         if reduce:

@@ -41,6 +41,7 @@ from oopdrake.atomic import write_text_atomic
 from oopdrake.doe.analysis import FitResult, fit_response
 from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
+from oopdrake.doe.rsm import ModelOrder, fit_summary
 from oopdrake.errors import UserError
 from oopdrake.injury.iarv import IARV_FLAG_PCT
 
@@ -241,10 +242,15 @@ class ResponseFit:
     result: FitResult | None
     reason: str = ""
     notes: list[str] = field(default_factory=list)
+    #: The fit summary (linear / 2FI / quadratic) of a response-surface design, else empty.
+    orders: list[ModelOrder] = field(default_factory=list)
 
 
-def fit_one(ok_runs: pd.DataFrame, factors: Sequence[Factor], response: str) -> ResponseFit:
-    """Saturated fit of ``response`` on the runs with a finite value, if they can estimate it."""
+def fit_one(ok_runs: pd.DataFrame, factors: Sequence[Factor], response: str,
+            design: str = "full_factorial") -> ResponseFit:
+    """Fit of ``response`` on the runs with a finite value, if they can estimate it: the
+    saturated model of a two-level factorial, or for any other design the model its fit
+    summary suggests (smallest PRESS among linear, 2FI and quadratic)."""
     values = pd.to_numeric(ok_runs[response], errors="coerce").to_numpy(dtype=float)
     finite = np.isfinite(values)
     notes = []
@@ -261,14 +267,19 @@ def fit_one(ok_runs: pd.DataFrame, factors: Sequence[Factor], response: str) -> 
         return ResponseFit(response, None, f"constant over the design ({y[0]:.6g}): no "
                            "effect to estimate", notes)
     levels = {f.key: (f.low, f.high) for f in factors}
+    orders: list[ModelOrder] = []
+    terms = None
+    if design != "full_factorial":
+        orders = fit_summary(used, levels, response)
+        terms = next((r.order for r in orders if r.suggested), "linear")
     try:
-        result = fit_response(used, levels, response)
+        result = fit_response(used, levels, response, terms)
     except UserError as exc:
         return ResponseFit(response, None, f"the {len(used)} runs with a value cannot estimate "
                            f"the saturated model ({exc})", notes)
     except Exception as exc:  # noqa: BLE001 - the report must not crash on one response
         return ResponseFit(response, None, f"fit failed: {type(exc).__name__}: {exc}", notes)
-    return ResponseFit(response, result, "", notes)
+    return ResponseFit(response, result, "", notes, orders)
 
 
 def _largest(result: FitResult, n: int) -> list[str]:
@@ -355,7 +366,37 @@ def _linearity_rows(out: Path) -> tuple[list[str], list[list[str]]]:
              "R² rib % compression (study)", "R² chest % compression (oopdrake)"], rows)
 
 
+_DESIGN_TEXT = {
+    "face_centered_ccd": "a face-centred central composite design (the 2^k cube, the 2k axial "
+                         "points on the faces and the centre point)",
+    "box_behnken": "a Box–Behnken design (the edge mid-points and the centre point)",
+    "latin_hypercube": "a Latin hypercube of space-filling points",
+    "sobol": "a scrambled Sobol' sequence of space-filling points",
+}
+
+
+def _rsm_assumptions(meta: dict[str, Any]) -> list[Block]:
+    """The model section of a response-surface batch (any design but the 2^k)."""
+    design = str(meta.get("design"))
+    return [
+        Heading(2, "Model and assumptions"),
+        Para(f"Each configuration is {_DESIGN_TEXT.get(design, design)}, one run per point. "
+             "For each response the linear, two-factor-interaction and quadratic models are "
+             "compared in a fit summary, and the one with the smallest PRESS (the sum of the "
+             "squared leave-one-out prediction errors) is fitted and shown. The simulator is "
+             "deterministic, so there is no pure error: replicated points would repeat a "
+             "number, and no lack-of-fit test can be made. Effects, Lenth's limits and the "
+             "half-normal plot are those of the two-level factorial terms."),
+        Para("Coded equations use factors coded −1 (low) … +1 (high); actual equations use "
+             "the factor values in the units of runs.csv (the scenario field units). A "
+             "square such as A² is the coded factor squared in the coded equation and the "
+             "actual value squared in the actual one."),
+    ]
+
+
 def _assumptions(factors: Sequence[Factor], meta: dict[str, Any], out: Path) -> list[Block]:
+    if meta.get("design", "full_factorial") != "full_factorial":
+        return _rsm_assumptions(meta)
     k = len(factors)
     centre = int(meta.get("center_points") or 0)
     n = 2**k
@@ -515,6 +556,19 @@ def _response_blocks(config: str, fit: ResponseFit, fig_dir: Path, rel: str,
     if result is None:
         blocks.append(Para(f"Not fitted: {fit.reason}."))
         return blocks
+    if fit.orders:
+        blocks.append(Para("Fit summary (sequential F of the terms each model order adds; no "
+                           "pure error: the simulator is deterministic, so the suggested model "
+                           "is the one with the smallest PRESS, the leave-one-out prediction "
+                           "error):"))
+        blocks.append(Table(
+            ["model", "coefficients", "residual df", "sequential p", "R²", "adjusted R²",
+             "predicted R²", "PRESS", ""],
+            [[r.order, str(r.n_coefficients), str(r.residual_df), _num(r.sequential_p, ".3g"),
+              _num(r.r_squared, ".4g"), _num(r.adj_r_squared, ".4g"),
+              _num(r.pred_r_squared, ".4g"), _num(r.press, ".4g"),
+              "suggested" if r.suggested else ""] if r.estimable else
+             [r.order, "aliased", "", "", "", "", "", "", ""] for r in fit.orders]))
     blocks += [Para(f"Model {result.formula} on {result.n_runs} runs, residual df "
                     f"{result.residual_df}."),
                Para("Coded equation (factors −1 … +1):"), Equation(result.equation("coded")),
@@ -690,7 +744,7 @@ def write_report(out_dir: str | Path, responses: Sequence[str] | None = None) ->
             fig_dir = tmp_figs / _safe(config)
             fig_dir.mkdir(parents=True, exist_ok=True)
             for response in present:
-                fit = fit_one(ok, factors, response)
+                fit = fit_one(ok, factors, response, str(meta.get("design", "full_factorial")))
                 blocks += _response_blocks(config, fit, fig_dir, f"figures/{_safe(config)}",
                                            labels, eq_rows)
         # figures/ now complete: swap it in, then render (the HTML embeds them from disk)
