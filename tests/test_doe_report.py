@@ -152,14 +152,14 @@ def test_report_contents(batch_dir: Path) -> None:
 
     # figures: PNG files linked from the Markdown, the same images embedded in the HTML
     links = [part.split(")")[0] for part in md.split("](")[1:]]
-    assert len(links) == 2 * 8  # y and max_iarv_pct: half-normal ... cube
+    assert len(links) == 2 * 9  # y and max_iarv_pct: half-normal ... Sobol', cube
     for link in links:
         assert (batch_dir / link).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the HTML embeds the effects, contour and cube of each response, reduced (at most 560 px,
-    # 64 colours), each linking its full-size file, and links the others
+    # the HTML embeds the effects, contour, Sobol' and cube of each response, reduced (at most
+    # 560 px, 64 colours), each linking its full-size file, and links the others
     embedded = [link for link in links if any(k in link for k in ("half_normal", "contour_",
-                                                                   "cube"))]
-    assert len(embedded) == 2 * 3
+                                                                   "sobol", "cube"))]
+    assert len(embedded) == 2 * 4
     assert text.count('src="data:image/png;base64,') == len(embedded)
     assert 'src="figures/' not in text
     for link in links:

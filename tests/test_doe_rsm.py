@@ -239,6 +239,8 @@ def test_report_of_a_ccd_batch_shows_the_fit_summary_and_the_quadratic(tmp_path)
     section = md.split("Response peak_rib_deflection_mm")[1]
     assert "A^2 + B^2 + C^2" in section  # the fitted model is the quadratic
     assert "1.100·A²" in section  # the known coded coefficient of A²
+    assert "Sobol' first-order index" in section
+    assert (out / "figures" / "kneel" / "peak_rib_deflection_mm_sobol.png").is_file()
 
 
 def test_the_study_rsm_design_reuses_every_run_of_the_main_job(tmp_path):
@@ -250,3 +252,39 @@ def test_the_study_rsm_design_reuses_every_run_of_the_main_job(tmp_path):
         load_batch_design(ROOT / "scenarios" / "rsm_doe.yaml"), tmp_path)}
     assert len(paper) == 24 and len(rsm) == 45
     assert {f: rsm[f] for f in paper} == paper
+
+
+def test_sobol_indices_of_the_ishigami_function():
+    """Ishigami (a = 7, b = 0.1) on [-π, π]³: S1 = 0.3139, 0.4424, 0 and ST = 0.5576, 0.4424,
+    0.2437 (Saltelli et al. 2008, Global Sensitivity Analysis, §4.6)."""
+    from oopdrake.doe.sensitivity import sobol_indices
+
+    def ishigami(x):
+        return (np.sin(x["x1"]) + 7.0 * np.sin(x["x2"]) ** 2
+                + 0.1 * x["x3"] ** 4 * np.sin(x["x1"]))
+
+    bounds = {k: (-np.pi, np.pi) for k in ("x1", "x2", "x3")}
+    got = {i.factor: i for i in sobol_indices(ishigami, bounds, base_samples=2**13)}
+    for key, s1, st in (("x1", 0.3139, 0.5576), ("x2", 0.4424, 0.4424), ("x3", 0.0, 0.2437)):
+        assert got[key].first_order == pytest.approx(s1, abs=0.03), key
+        assert got[key].total == pytest.approx(st, abs=0.03), key
+    again = sobol_indices(ishigami, bounds, base_samples=2**13)
+    assert [i.total for i in again] == [got[k].total for k in ("x1", "x2", "x3")]
+
+
+def test_sobol_indices_of_a_fitted_additive_surface():
+    """y = 2·A + B (coded, uniform on ±1): variances 4/3 and 1/3, so S1 = ST = 0.8 and 0.2
+    and C has none."""
+    from oopdrake.doe.sensitivity import sobol_indices
+
+    table = face_centered_ccd(FACTORS)
+    x = _coded(table)
+    table["y"] = 2.0 * x["A"] + x["B"]
+    fit = fit_response(table, LEVELS, "y", "linear")
+    got = {i.factor: i for i in sobol_indices(fit.predict, LEVELS)}
+    assert got["A"].first_order == pytest.approx(0.8, abs=0.02)
+    assert got["B"].total == pytest.approx(0.2, abs=0.02)
+    assert abs(got["C"].total) < 0.01
+    table["y"] = 5.0
+    with pytest.raises(UserError, match="does not vary"):
+        sobol_indices(fit_response(table, LEVELS, "y", "linear").predict, LEVELS)

@@ -27,6 +27,7 @@ __all__ = [
     "half_normal_plot",
     "interaction_plot",
     "pareto_chart",
+    "sobol_chart",
     "surface_plot",
 ]
 
@@ -242,4 +243,22 @@ def cube_plot(
     ax.set_zlabel(_label(keys[2], labels))
     ax.set_title(f"Cube plot: predicted {result.response}" + (f" at {held}" if held else ""),
                  fontsize=10)
+    return _save(fig, path)
+
+
+def sobol_chart(indices: Sequence, path: str | Path,
+                labels: Mapping[str, str] | None = None) -> Path:
+    """Bars of each factor's first-order and total Sobol' index with their 95 % half-widths
+    (``indices``: :class:`oopdrake.doe.sensitivity.SobolIndex` objects)."""
+    fig, ax = plt.subplots(figsize=(5.6, 3.2))
+    y = np.arange(len(indices))
+    ax.barh(y - 0.18, [i.first_order for i in indices], 0.36,
+            xerr=[i.first_order_conf for i in indices], color=_NEG, label="first order S1")
+    ax.barh(y + 0.18, [i.total for i in indices], 0.36, xerr=[i.total_conf for i in indices],
+            color=_POS, label="total ST")
+    ax.set_yticks(y, [_label(i.factor, labels) for i in indices])
+    ax.invert_yaxis()
+    ax.set_xlim(0.0, 1.05)
+    ax.set_xlabel("share of the response's variance")
+    ax.legend(loc="lower right", fontsize=8)
     return _save(fig, path)

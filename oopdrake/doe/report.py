@@ -42,6 +42,7 @@ from oopdrake.doe.analysis import FitResult, fit_response
 from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
 from oopdrake.doe.rsm import ModelOrder, fit_summary
+from oopdrake.doe.sensitivity import SobolIndex, sobol_indices
 from oopdrake.errors import UserError
 from oopdrake.injury.iarv import IARV_FLAG_PCT
 
@@ -117,7 +118,7 @@ class Figure:
 EMBED_WIDTH_PX, EMBED_COLOURS = 560, 64
 #: Figure kinds embedded in report.html for each response (the others are linked): the
 #: effects, the model graph and the cube, as Design-Expert's report leads with.
-EMBEDDED_KINDS = ("half_normal", "contour_", "cube")
+EMBEDDED_KINDS = ("half_normal", "contour_", "cube", "sobol")
 
 
 def _embedded_png(path: Path) -> bytes:
@@ -298,8 +299,17 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "x"
 
 
+def _sobol(result: FitResult, notes: list[str]) -> list[SobolIndex]:
+    """Sobol' indices of a fitted surface (none, with a note, where they are undefined)."""
+    try:
+        return sobol_indices(result.predict, result.factors)
+    except UserError as exc:
+        notes.append(f"Sobol' indices not computed: {exc}.")
+        return []
+
+
 def _figures(result: FitResult, folder: Path, rel: str, labels: dict[str, str],
-             notes: list[str]) -> list[Figure]:
+             notes: list[str], indices: Sequence[SobolIndex] = ()) -> list[Figure]:
     from oopdrake.doe import plots
 
     stem = _safe(result.response)
@@ -324,6 +334,9 @@ def _figures(result: FitResult, folder: Path, rel: str, labels: dict[str, str],
         jobs.append((f"interaction_{x}{y}", f"Interaction {x}×{y}{held((x, y))}",
                      lambda p, x=x, y=y: plots.interaction_plot(result, p, x, y,
                                                                 labels=labels)))
+    if indices:
+        jobs.append(("sobol", "Sobol' indices of the fitted surface: first order and total",
+                     lambda p: plots.sobol_chart(indices, p, labels=labels)))
     if len(result.keys) >= 3:
         keys = _largest(result, 3)
         jobs.append(("cube", f"Cube plot of the predicted response over {', '.join(keys)}"
@@ -596,7 +609,17 @@ def _response_blocks(config: str, fit: ResponseFit, fig_dir: Path, rel: str,
             f"{_num(result.adj_r_squared, '.4g')}, predicted R² = "
             f"{_num(result.pred_r_squared, '.4g')}."))
     notes: list[str] = []
-    blocks += _figures(result, fig_dir, rel, labels, notes)
+    indices = _sobol(result, notes)
+    if indices:
+        blocks.append(Para("Global sensitivity on the fitted surface (each factor uniform over "
+                           "its range): Sobol' first-order index S1, the share of the "
+                           "response's variance a factor causes alone, and total index ST, "
+                           "alone and through its interactions (± 95 % bootstrap)."))
+        blocks.append(Table(["factor", "S1", "ST"], [
+            [labels.get(i.factor, i.factor), f"{_num(i.first_order, '.3f')} ± "
+             f"{_num(i.first_order_conf, '.2f')}", f"{_num(i.total, '.3f')} ± "
+             f"{_num(i.total_conf, '.2f')}"] for i in indices]))
+    blocks += _figures(result, fig_dir, rel, labels, notes, indices)
     blocks += [Para(n) for n in notes]
     return blocks
 
