@@ -1,4 +1,4 @@
-"""The ``oopdrake`` command: run | fit | doe | report.
+"""The ``oopdrake`` command: run | fit | doe | report | optimize.
 
 User errors print one line on stderr and exit with code 2; a run that fails in the solver writes
 its results folder with status "failed" and exits with code 1.
@@ -82,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     fit = sub.add_parser("fit", help="fit regression equations to a run table")
     fit_command.configure_parser(fit)
     fit.set_defaults(func=fit_command.run)
-    doe_commands.register(sub)  # doe, report
+    doe_commands.register(sub)  # doe, report, optimize
     schema = sub.add_parser("schema", help="print every scenario field, its default and range "
                                            "(Markdown)")
     schema.set_defaults(func=_schema_command)

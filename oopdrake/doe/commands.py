@@ -3,7 +3,10 @@
 ``oopdrake doe DESIGN.yaml --out DIR [--workers N] [--scheduler ADDRESS | --local-cluster]``
 runs (or resumes) a batch (:mod:`oopdrake.doe.batch`) and then writes the report;
 ``oopdrake report DIR [--response COLUMN ...]`` writes the report of a batch folder
-(:mod:`oopdrake.doe.report`). Heavy modules are imported when a command runs, not here.
+(:mod:`oopdrake.doe.report`); ``oopdrake optimize DESIGN.yaml --out DIR`` runs (or resumes) the
+batch, finds the design point that best meets the file's goals on the fitted surfaces
+(:mod:`oopdrake.doe.optimize`), simulates it in every configuration and writes
+``DIR/optimum.json``. Heavy modules are imported when a command runs, not here.
 """
 
 from __future__ import annotations
@@ -14,9 +17,12 @@ from typing import Any
 
 __all__ = [
     "configure_doe_parser",
+    "configure_optimize_parser",
     "configure_report_parser",
     "register",
     "run_doe",
+    "confirm",
+    "run_optimize",
     "run_report",
 ]
 
@@ -97,6 +103,113 @@ def run_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def configure_optimize_parser(parser: argparse.ArgumentParser) -> None:
+    """Add the ``optimize`` arguments to ``parser``."""
+    parser.description = (
+        "Run or resume the batch of a design file, maximise the Derringer-Suich desirability "
+        "of its goals on the fitted response surfaces, simulate the optimum in every "
+        "configuration (confirmation runs) and write DIR/optimum.json: predicted, interval "
+        "and simulated responses per configuration."
+    )
+    parser.add_argument("design", type=Path, metavar="DESIGN.yaml",
+                        help="design file with a 'goals:' list")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="batch folder (default results/<design name>)")
+    parser.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                        help="parallel worker processes (default: the number of CPUs)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run_optimize(args: argparse.Namespace) -> int:
+    """Execute ``oopdrake optimize``; 0 if the batch and the confirmation runs are ok."""
+    import json
+    import os
+
+    from oopdrake.atomic import write_text_atomic
+    from oopdrake.doe.batch import load_batch_design, run_batch
+    from oopdrake.doe.optimize import optimize
+    from oopdrake.doe.report import read_batch
+    from oopdrake.errors import UserError
+
+    batch = load_batch_design(args.design)
+    if not batch.design.goals:
+        raise UserError(f"{args.design}: no goals; add e.g. 'goals: [{{response: "
+                        "max_iarv_pct, goal: minimize}]' to the design file")
+    out = args.out if args.out is not None else Path("results") / Path(args.design).stem
+    result = run_batch(args.design, out, workers=args.workers, progress=not args.quiet)
+    print(f"{len(result.table)} runs: {result.failed} failed ({result.reused} reused, "
+          f"{result.ran} run now)")
+    runs, factors, _ = read_batch(out)
+    best = optimize(runs, factors, batch.design.goals, batch.design.design)
+    simulated = confirm(batch, best.levels, out, args.workers or os.cpu_count() or 1)
+    responses = list(dict.fromkeys(g.response for g in batch.design.goals))
+    configurations = {}
+    outside = []
+    for config, predicted in best.predicted.items():
+        sim = simulated.get(config, {})
+        configurations[config] = {"predicted": predicted, "interval": best.interval[config],
+                                  "simulated": sim}
+        for response in responses:
+            band, value = best.interval[config].get(response), sim.get(response)
+            if band is not None and value is not None and not band[0] <= value <= band[1]:
+                outside.append(f"{config}/{response}: simulated {value:.4g} outside the "
+                               f"prediction interval {band[0]:.4g} … {band[1]:.4g}")
+    payload = {"factors": best.levels, "objective": best.objective,
+               "goals": [g.to_dict() for g in batch.design.goals],
+               "desirabilities": best.desirabilities, "configurations": configurations,
+               "outside_prediction_interval": outside}
+    path = write_text_atomic(out / "optimum.json", json.dumps(payload, indent=2,
+                                                               allow_nan=False))
+    levels = ", ".join(f"{k} = {v:.4g}" for k, v in best.levels.items())
+    print(f"optimum: {levels} (desirability {best.objective:.3f})")
+    for config, entry in configurations.items():
+        for response in responses:
+            band = entry["interval"].get(response)
+            text = "n/a" if band is None else f"{band[0]:.4g} … {band[1]:.4g}"
+            print(f"  {config} {response}: predicted {entry['predicted'][response]:.4g} "
+                  f"[{text}], simulated {entry['simulated'].get(response, float('nan')):.4g}")
+    for line in outside:
+        print(f"  flagged {line}")
+    print(f"optimum: {path}")
+    return 0 if result.failed == 0 and len(simulated) == len(configurations) else 1
+
+
+def confirm(batch: Any, levels: dict[str, float], out: Path, workers: int
+            ) -> dict[str, dict[str, float]]:
+    """Simulate the design point ``levels`` in every configuration (``DIR/optimum/<config>/``,
+    reused when already there with these parameters); ``{config: metrics}`` of the ok runs."""
+    from oopdrake.doe.batch import (
+        RunSpec,
+        _config_names,
+        expected_parameters,
+        reusable_summary,
+        run_local,
+    )
+    from oopdrake.results import read_summary
+    from oopdrake.yamltext import number_text
+
+    design = batch.design
+    fields = {f.key: f.field for f in design.factors}
+    assignments = tuple(f"{f.field}={number_text(levels[f.key])}" for f in design.factors)
+    specs = [RunSpec(index=i, config=name, scenario=Path(config).resolve(), label="optimum",
+                     std_order=0, run_order=0, levels=dict(levels), fields=fields,
+                     overrides=tuple(batch.overrides) + assignments,
+                     folder=out.resolve() / "optimum" / name)
+             for i, (config, name) in enumerate(zip(
+                 design.configurations, _config_names(design.configurations, design.path),
+                 strict=True))]
+    todo = [s for s in specs if reusable_summary(s, expected_parameters(s)) is None]
+    if todo:
+        run_local([s.task() for s in todo], min(workers, len(todo)), lambda task, outcome: None)
+    simulated = {}
+    for spec in specs:
+        summary = read_summary(spec.folder)
+        if summary is not None and summary["status"] == "ok":
+            simulated[spec.config] = {k: v for k, v in summary["metrics"].items()
+                                      if isinstance(v, int | float)}
+    return simulated
+
+
 def register(sub: Any) -> None:
     """Add the ``doe`` and ``report`` subcommands to an argparse sub-parsers object."""
     doe = sub.add_parser("doe", help="run a design of experiments batch and its report")
@@ -105,3 +218,7 @@ def register(sub: Any) -> None:
     report = sub.add_parser("report", help="DoE report of a batch folder")
     configure_report_parser(report)
     report.set_defaults(func=run_report)
+    optimize = sub.add_parser("optimize", help="optimise the bag on the fitted surfaces and "
+                                               "confirm by simulation")
+    configure_optimize_parser(optimize)
+    optimize.set_defaults(func=run_optimize)

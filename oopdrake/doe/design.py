@@ -25,6 +25,7 @@ Design file (YAML)::
       A: {field: airbag.mass_flow_scale, low: 1.4, high: 9.0, name: mass flow rate scale}
       B: {field: airbag.strap_length_m, low: 0.14, high: 0.50, name: strap length, unit: m}
     configurations: [scenarios/a.yaml, scenarios/b.yaml]   # optional
+    goals: [{response: max_iarv_pct, goal: minimize}]      # optional: oopdrake optimize
 
 Relative configuration paths are looked up relative to the current working directory first and
 then relative to the folder of the design file; the first existing file wins, otherwise the load
@@ -45,6 +46,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from oopdrake.doe.goals import Goal, parse_goals
 from oopdrake.errors import UserError
 from oopdrake.yamltext import as_number
 from oopdrake.yamltext import load as load_yaml
@@ -69,7 +71,7 @@ SPACE_FILLING = {"latin_hypercube": "lhs", "sobol": "sobol"}
 DEFAULT_CENTER_POINTS = {"full_factorial": 0, "face_centered_ccd": 1, "box_behnken": 1,
                          "latin_hypercube": 0, "sobol": 0}
 _FACTOR_KEY = re.compile(r"^[A-Z]$")
-_TOP_KEYS = ("design", "center_points", "points", "seed", "factors", "configurations")
+_TOP_KEYS = ("design", "center_points", "points", "seed", "factors", "configurations", "goals")
 _FACTOR_KEYS = ("field", "low", "high", "name", "unit")
 _MAX_FACTORS = 15
 
@@ -303,6 +305,8 @@ class Design:
     configurations: list[Path] = field(default_factory=list)
     #: Number of points of a space-filling design (latin_hypercube, sobol); else 0.
     points: int = 0
+    #: Optimisation goals (``oopdrake optimize``; :mod:`oopdrake.doe.goals`).
+    goals: list[Goal] = field(default_factory=list)
 
     @property
     def n_runs(self) -> int:
@@ -555,6 +559,7 @@ def load_design(
         seed=seed,
         configurations=configurations,
         points=points,
+        goals=parse_goals(path, data.get("goals")),
     )
     try:
         design.points_table()

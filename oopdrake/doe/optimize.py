@@ -1,0 +1,170 @@
+"""Numerical optimisation on fitted response surfaces (Design-Expert style), no Drake.
+
+Each goal's response is fitted per configuration (:func:`oopdrake.doe.report.fit_one`: the
+model the fit summary suggests for a response-surface design, the saturated model of a 2^k),
+the goals' desirabilities are combined into D (:mod:`oopdrake.doe.goals`) and D is maximised
+over the factor ranges with ``scipy.optimize.differential_evolution`` (seeded: the same batch
+gives the same optimum), then polished. Prediction intervals at the optimum come from
+statsmodels' ``get_prediction`` on the fitted model; confirmation runs (simulating the
+optimum, :mod:`oopdrake.doe.commands`) are judged against them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from oopdrake.doe.analysis import FitResult, term_factors
+from oopdrake.doe.design import Factor
+from oopdrake.doe.goals import Goal, desirability, overall_desirability, worst
+from oopdrake.errors import UserError
+
+__all__ = ["Optimum", "fit_goal_surfaces", "optimize", "prediction_interval"]
+
+
+@dataclass
+class Optimum:
+    """The best design point found: actual factor levels, D, predictions per configuration."""
+
+    levels: dict[str, float]
+    objective: float
+    predicted: dict[str, dict[str, float]]
+    interval: dict[str, dict[str, list[float] | None]] = field(default_factory=dict)
+    desirabilities: list[dict] = field(default_factory=list)
+
+
+def fit_goal_surfaces(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequence[Goal],
+                      design: str) -> dict[str, dict[str, FitResult]]:
+    """``{config: {response: fit}}`` for every goal's response in every configuration."""
+    from oopdrake.doe.report import fit_one
+
+    if not goals:
+        raise UserError("no goals: add 'goals:' to the design file (see oopdrake/doe/goals.py)")
+    surfaces: dict[str, dict[str, FitResult]] = {}
+    for config in dict.fromkeys(runs["config"]):
+        ok = runs[(runs["config"] == config) & (runs["status"] == "ok")]
+        surfaces[config] = {}
+        for response in dict.fromkeys(g.response for g in goals):
+            if response not in runs.columns:
+                raise UserError(f"goal response {response!r} is not a column of runs.csv")
+            fit = fit_one(ok, factors, response, design)
+            if fit.result is None:
+                raise UserError(f"configuration {config}: {response} cannot be fitted "
+                                f"({fit.reason})")
+            surfaces[config][response] = fit.result
+    return surfaces
+
+
+def _search(loss, factors: Sequence[Factor], seed: int) -> np.ndarray:
+    """The minimiser of ``loss`` over the factor box (differential evolution, polished)."""
+    from scipy.optimize import differential_evolution
+
+    result = differential_evolution(loss, [(f.low, f.high) for f in factors], seed=seed,
+                                    tol=1e-12, atol=1e-12, maxiter=400, popsize=30,
+                                    polish=True)
+    return np.clip(result.x, [f.low for f in factors], [f.high for f in factors])
+
+
+def _limits(goal: Goal, runs: pd.DataFrame, predicted_at, factors: Sequence[Factor],
+            seed: int) -> Goal:
+    """The goal with its missing limits set: the far end of a ramp is the worst value the runs
+    show, the near end the best the fitted surface reaches in the ranges (Derringer–Suich
+    with the observed range would call every prediction beyond the best run fully desirable,
+    a plateau on which the search stops anywhere)."""
+    values = pd.to_numeric(runs.loc[runs["status"] == "ok", goal.response], errors="coerce")
+    values = values[np.isfinite(values)]
+    if values.empty:
+        raise UserError(f"goal response {goal.response!r} has no finite value in runs.csv")
+    low, high = float(values.min()), float(values.max())
+    if goal.goal in ("minimize", "maximize") and (
+            (goal.goal == "minimize" and goal.low is None)
+            or (goal.goal == "maximize" and goal.high is None)):
+        sign = 1.0 if goal.goal == "minimize" else -1.0
+
+        def judged(x: np.ndarray) -> float:
+            values = [p[goal.response] for p in predicted_at(x).values()]
+            return sign * (worst(goal, values) if goal.over == "worst"
+                           else (min(values) if sign > 0 else max(values)))
+
+        best = sign * judged(_search(judged, factors, seed))
+        low, high = (min(low, best), high) if sign > 0 else (low, max(high, best))
+    if high <= low:
+        high = low + max(abs(low), 1.0) * 1e-9
+    return goal.with_limits(low, high)
+
+
+def _parts(goals: Sequence[Goal], predicted: Mapping[str, Mapping[str, float]]
+           ) -> list[dict]:
+    """Every desirability of a candidate: goal, configuration (or worst), value, d."""
+    out = []
+    for goal in goals:
+        values = {c: p[goal.response] for c, p in predicted.items()}
+        if goal.over == "worst":
+            y = worst(goal, list(values.values()))
+            out.append({"response": goal.response, "config": "worst", "value": y,
+                        "d": float(desirability(goal, y)), "importance": goal.importance})
+        else:
+            out += [{"response": goal.response, "config": c, "value": v,
+                     "d": float(desirability(goal, v)), "importance": goal.importance}
+                    for c, v in values.items()]
+    return out
+
+
+def optimize(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequence[Goal],
+             design: str, seed: int = 0) -> Optimum:
+    """Maximise the overall desirability over the factor ranges."""
+    surfaces = fit_goal_surfaces(runs, factors, goals, design)
+    keys = [f.key for f in factors]
+
+    def predicted_at(x: np.ndarray) -> dict[str, dict[str, float]]:
+        levels = dict(zip(keys, x, strict=True))
+        return {c: {r: float(fit.predict(levels)) for r, fit in fits.items()}
+                for c, fits in surfaces.items()}
+
+    goals = [_limits(g, runs, predicted_at, factors, seed) for g in goals]
+
+    def loss(x: np.ndarray) -> float:
+        parts = _parts(goals, predicted_at(x))
+        d = overall_desirability([(p["d"], p["importance"]) for p in parts])
+        # where D = 0 (a goal out of its range) lead the search towards the feasible points:
+        # the mean desirability still grows as more goals are met
+        return -(d + 1e-3 * float(np.mean([p["d"] for p in parts])))
+
+    x = _search(loss, factors, seed)
+    predicted = predicted_at(x)
+    parts = _parts(goals, predicted)
+    levels = {k: float(v) for k, v in zip(keys, x, strict=True)}
+    interval = {c: {r: prediction_interval(fit, levels) for r, fit in fits.items()}
+                for c, fits in surfaces.items()}
+    return Optimum(levels, overall_desirability([(p["d"], p["importance"]) for p in parts]),
+                   predicted, interval, parts)
+
+
+def _design_matrix(fit: FitResult, coded: Mapping[str, np.ndarray]) -> np.ndarray:
+    n = len(next(iter(coded.values())))
+    columns = [np.ones(n)]
+    for term in fit.terms:
+        columns.append(np.prod([np.asarray(coded[p], float) for p in term_factors(term)],
+                               axis=0))
+    return np.column_stack(columns)
+
+
+def prediction_interval(fit: FitResult, levels: Mapping[str, float],
+                        alpha: float = 0.05) -> list[float] | None:
+    """The (1 − alpha) prediction interval of one new run at ``levels`` (actual units), from
+    statsmodels' ``get_prediction``; None without residual degrees of freedom."""
+    import statsmodels.api as sm
+
+    if fit.residual_df <= 0:
+        return None
+    data = fit.data
+    coded = fit.coded_levels({k: data[k].to_numpy() for k in fit.keys})
+    ols = sm.OLS(data[fit.response].to_numpy(float), _design_matrix(fit, coded)).fit()
+    point = fit.coded_levels({k: np.atleast_1d(v) for k, v in levels.items()})
+    frame = ols.get_prediction(_design_matrix(fit, point)).summary_frame(alpha=alpha)
+    low, high = float(frame["obs_ci_lower"].iloc[0]), float(frame["obs_ci_upper"].iloc[0])
+    return [low, high] if math.isfinite(low) and math.isfinite(high) else None
