@@ -28,9 +28,22 @@ def _pool() -> ProcessPoolExecutor:
     return ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"))
 
 
-@pytest.mark.parametrize("path", RUN_FILES, ids=lambda p: p.stem)
+#: The scenarios the ``twg_runs`` fixture runs in full (their status is asserted there).
+FULL_RUNS = (*TWG, "free_deployment")
+
+
+def test_every_scenario_file_is_run_by_a_test():
+    """Each scenario file is run in full by ``twg_runs`` or smoke-tested below."""
+    smoked = {p.stem for p in RUN_FILES if p.stem not in FULL_RUNS}
+    assert smoked | set(FULL_RUNS) == {p.stem for p in RUN_FILES}
+    assert set(FULL_RUNS) <= {p.stem for p in RUN_FILES}
+
+
+@pytest.mark.parametrize("path", [p for p in RUN_FILES if p.stem not in FULL_RUNS],
+                         ids=lambda p: p.stem)
 def test_every_scenario_parses_and_runs_a_smoke_duration(path):
-    """Menagerie-style smoke test: 5 ms past the fire time, no failure, finite channels."""
+    """Menagerie-style smoke test: 5 ms past the fire time, no failure, finite channels (the
+    scenarios ``twg_runs`` runs in full share that run instead)."""
     scenario = load_scenario(path)
     result = run_scenario(load_scenario(path, [
         f"duration_s={scenario.airbag.fire_time_s + 0.005}"]))
@@ -44,9 +57,9 @@ def twg_runs(tmp_path_factory):
     """The three full TWG runs through the CLI (results folders)."""
     out = tmp_path_factory.mktemp("twg")
     argv = [["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name),
-             "--isomme"] for name in (*TWG, "free_deployment")]
+             "--isomme"] for name in FULL_RUNS]
     with _pool() as pool:
-        assert list(pool.map(main, argv)) == [0] * (len(TWG) + 1)
+        assert list(pool.map(main, argv)) == [0] * len(FULL_RUNS)
     return out
 
 
