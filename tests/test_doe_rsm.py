@@ -211,6 +211,11 @@ def test_fit_cli_quadratic_json_names_squares_and_prints_the_fit_summary(tmp_pat
     assert {"Intercept", "A", "A:B", "A^2"} <= set(payload["actual"])
     assert main(["fit", str(csv), *factors, "--response", "y", "--fit-summary"]) == 0
     assert "suggested" in capsys.readouterr().out
+    table["y"] = _wobbled(table, {"Intercept": 1.0, "A": 2.0, "A^2": 1.0})
+    table.to_csv(csv, index=False)
+    assert main(["fit", str(csv), *factors, "--response", "y", "--reduce", "backward",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["terms"] == ["A", "A^2"]
 
 
 def test_report_of_a_ccd_batch_shows_the_fit_summary_and_the_quadratic(tmp_path):
@@ -241,6 +246,7 @@ def test_report_of_a_ccd_batch_shows_the_fit_summary_and_the_quadratic(tmp_path)
     assert "1.100·A²" in section  # the known coded coefficient of A²
     assert "Sobol' first-order index" in section
     assert (out / "figures" / "kneel" / "peak_rib_deflection_mm_sobol.png").is_file()
+    assert (out / "figures" / "kneel" / "peak_rib_deflection_mm_residuals.png").is_file()
 
 
 def test_the_study_rsm_design_reuses_every_run_of_the_main_job(tmp_path):
@@ -288,3 +294,53 @@ def test_sobol_indices_of_a_fitted_additive_surface():
     table["y"] = 5.0
     with pytest.raises(UserError, match="does not vary"):
         sobol_indices(fit_response(table, LEVELS, "y", "linear").predict, LEVELS)
+
+
+def _wobbled(table: pd.DataFrame, coefs: dict[str, float]) -> np.ndarray:
+    """A known surface plus a small cubic 0.01·A·B·C, which is orthogonal to every quadratic
+    model column on the CCD: the fits keep residuals, and a null term's estimate is zero."""
+    x = _coded(table)
+    y = coefs["Intercept"] + 0.0 * x["A"]
+    for term, b in coefs.items():
+        if term != "Intercept":
+            parts = [term[:-2]] * 2 if term.endswith("^2") else term.split(":")
+            y = y + b * np.prod([x[p] for p in parts], axis=0)
+    return y + 0.01 * x["A"] * x["B"] * x["C"]
+
+
+def test_backward_elimination_drops_the_null_terms_and_keeps_hierarchy():
+    """C has no main effect but interacts with A: C stays (A:C needs it); B:C, B^2 and C^2
+    are zero and go."""
+    from oopdrake.doe.rsm import backward_elimination
+
+    table = face_centered_ccd(FACTORS)
+    table["y"] = _wobbled(table, {"Intercept": 2.0, "A": 1.0, "B": -0.8, "C": 0.0,
+                                  "A:B": 0.5, "A:C": 0.6, "A^2": 0.9})
+    fit = backward_elimination(table, LEVELS, "y")
+    assert fit.terms == ["A", "B", "C", "A:B", "A:C", "A^2"]
+    assert fit.coded["A:C"] == pytest.approx(0.6, abs=0.02)
+
+
+def test_residual_diagnostics_match_their_formulas():
+    """Leverage h = diag(X (X'X)⁻¹ X') sums to the number of coefficients; Cook's distance
+    D = e² h / (p s² (1 − h)²)."""
+    from oopdrake.doe.rsm import diagnostics
+
+    table = face_centered_ccd(FACTORS)
+    table["y"] = _wobbled(table, {"Intercept": 2.0, "A": 1.0, "B": -0.8, "A:B": 0.5})
+    fit = fit_response(table, LEVELS, "y", "2fi")
+    d = diagnostics(fit)
+    x = _coded(table)
+    cols = [np.ones(15), x["A"], x["B"], x["C"], x["A"] * x["B"], x["A"] * x["C"],
+            x["B"] * x["C"]]
+    X = np.column_stack(cols)
+    h = np.einsum("ij,jk,ik->i", X, np.linalg.inv(X.T @ X), X)
+    np.testing.assert_allclose(d.leverage, h)
+    assert d.leverage.sum() == pytest.approx(7.0)
+    e = table["y"].to_numpy() - X @ np.linalg.lstsq(X, table["y"].to_numpy(), rcond=None)[0]
+    s2 = e @ e / (15 - 7)
+    np.testing.assert_allclose(d.residual, e, atol=1e-12)
+    np.testing.assert_allclose(d.cooks_distance, e**2 * h / (7 * s2 * (1 - h) ** 2), atol=1e-12)
+    saturated = fit_response(full_factorial(FACTORS).assign(y=np.arange(8.0)), LEVELS, "y")
+    with pytest.raises(UserError, match="no residual degrees of freedom"):
+        diagnostics(saturated)

@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from oopdrake.doe.analysis import FitResult, fit_reduced, fit_response
-from oopdrake.doe.rsm import fit_summary, format_fit_summary
+from oopdrake.doe.rsm import backward_elimination, fit_summary, format_fit_summary
 from oopdrake.errors import UserError
 
 __all__ = ["configure_parser", "parse_factor", "read_runs", "run"]
@@ -50,9 +50,11 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
                        help="model terms (patsy), e.g. 'A+B+C+A:B+A:C', 'A*B+C' or with "
                             "squares 'A+B+A:B+A^2', or a named model: linear, 2fi, "
                             "quadratic; default: the full model with all interactions")
-    model.add_argument("--reduce", choices=("me", "sme"), default=None,
+    model.add_argument("--reduce", choices=("me", "sme", "backward"), default=None,
                        help="fit the hierarchical reduced model: effects with |effect| above "
-                            "Lenth's ME (or SME) plus the parents hierarchy needs")
+                            "Lenth's ME (or SME) plus the parents hierarchy needs, or "
+                            "'backward': backward elimination from the quadratic model "
+                            "(p > 0.1 out), keeping hierarchy")
     model.add_argument("--fit-summary", action="store_true",
                        help="compare the linear, 2FI and quadratic models (sequential F, "
                             "adjusted and predicted R-squared, PRESS) instead of fitting one")
@@ -180,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     try:
         reduce = getattr(args, "reduce", None)
-        if reduce:
+        if reduce == "backward":
+            result = backward_elimination(runs, factors, args.response)
+        elif reduce:
             result = fit_reduced(runs, factors, args.response, criterion=reduce, alpha=alpha)
         else:
             result = fit_response(

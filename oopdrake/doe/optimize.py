@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from oopdrake.doe.analysis import FitResult, term_factors
+from oopdrake.doe.analysis import FitResult
 from oopdrake.doe.design import Factor
 from oopdrake.doe.goals import Goal, desirability, overall_desirability, worst
 from oopdrake.errors import UserError
@@ -144,26 +144,15 @@ def optimize(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequence[Goal
                    predicted, interval, parts)
 
 
-def _design_matrix(fit: FitResult, coded: Mapping[str, np.ndarray]) -> np.ndarray:
-    n = len(next(iter(coded.values())))
-    columns = [np.ones(n)]
-    for term in fit.terms:
-        columns.append(np.prod([np.asarray(coded[p], float) for p in term_factors(term)],
-                               axis=0))
-    return np.column_stack(columns)
-
-
 def prediction_interval(fit: FitResult, levels: Mapping[str, float],
                         alpha: float = 0.05) -> list[float] | None:
     """The (1 − alpha) prediction interval of one new run at ``levels`` (actual units), from
     statsmodels' ``get_prediction``; None without residual degrees of freedom."""
-    import statsmodels.api as sm
+    from oopdrake.doe.rsm import _design_matrix, ols_of
 
     if fit.residual_df <= 0:
         return None
-    data = fit.data
-    coded = fit.coded_levels({k: data[k].to_numpy() for k in fit.keys})
-    ols = sm.OLS(data[fit.response].to_numpy(float), _design_matrix(fit, coded)).fit()
+    ols = ols_of(fit)
     point = fit.coded_levels({k: np.atleast_1d(v) for k, v in levels.items()})
     frame = ols.get_prediction(_design_matrix(fit, point)).summary_frame(alpha=alpha)
     low, high = float(frame["obs_ci_lower"].iloc[0]), float(frame["obs_ci_upper"].iloc[0])

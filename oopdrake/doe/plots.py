@@ -27,6 +27,7 @@ __all__ = [
     "half_normal_plot",
     "interaction_plot",
     "pareto_chart",
+    "residual_plots",
     "sobol_chart",
     "surface_plot",
 ]
@@ -261,4 +262,33 @@ def sobol_chart(indices: Sequence, path: str | Path,
     ax.set_xlim(0.0, 1.05)
     ax.set_xlabel("share of the response's variance")
     ax.legend(loc="lower right", fontsize=8)
+    return _save(fig, path)
+
+
+def residual_plots(result: FitResult, diag, path: str | Path) -> Path:
+    """Design-Expert's residual diagnostics in one figure: normal probability plot of the
+    externally studentized residuals, residuals against predicted, and Cook's distance by run
+    (``diag``: :class:`oopdrake.doe.rsm.Diagnostics`)."""
+    fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.3))
+    r = np.asarray(diag.studentized, float)
+    ok = np.isfinite(r)
+    (theory, ordered), (slope, intercept, _) = stats.probplot(r[ok], dist="norm")
+    axes[0].plot(ordered, theory, "o", color=_NEG, ms=4)
+    axes[0].plot(slope * theory + intercept, theory, "-", color="0.5", lw=1)
+    axes[0].set_xlabel("externally studentized residual")
+    axes[0].set_ylabel("normal quantile")
+    axes[0].set_title("Normal plot of residuals", fontsize=9)
+    axes[1].plot(diag.predicted[ok], r[ok], "o", color=_NEG, ms=4)
+    axes[1].axhline(0.0, color="0.5", lw=1)
+    for limit in (-3.0, 3.0):
+        axes[1].axhline(limit, color=_POS, lw=1, ls="--")
+    axes[1].set_xlabel(f"predicted {result.response}")
+    axes[1].set_ylabel("externally studentized residual")
+    axes[1].set_title("Residuals vs predicted", fontsize=9)
+    runs = np.arange(1, len(diag.cooks_distance) + 1)
+    axes[2].bar(runs, np.nan_to_num(diag.cooks_distance), color=_NEG)
+    axes[2].axhline(1.0, color=_POS, lw=1, ls="--")
+    axes[2].set_xlabel("run (table order)")
+    axes[2].set_ylabel("Cook's distance")
+    axes[2].set_title("Cook's distance", fontsize=9)
     return _save(fig, path)

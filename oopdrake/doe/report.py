@@ -41,7 +41,7 @@ from oopdrake.atomic import write_text_atomic
 from oopdrake.doe.analysis import FitResult, fit_response
 from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
-from oopdrake.doe.rsm import ModelOrder, fit_summary
+from oopdrake.doe.rsm import ModelOrder, diagnostics, fit_summary
 from oopdrake.doe.sensitivity import SobolIndex, sobol_indices
 from oopdrake.errors import UserError
 from oopdrake.injury.iarv import IARV_FLAG_PCT
@@ -299,6 +299,11 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "x"
 
 
+def design_has_residuals(result: FitResult) -> bool:
+    """True when a fit leaves residual degrees of freedom (not a saturated 2^k)."""
+    return result.residual_df > 0
+
+
 def _sobol(result: FitResult, notes: list[str]) -> list[SobolIndex]:
     """Sobol' indices of a fitted surface (none, with a note, where they are undefined)."""
     try:
@@ -334,6 +339,10 @@ def _figures(result: FitResult, folder: Path, rel: str, labels: dict[str, str],
         jobs.append((f"interaction_{x}{y}", f"Interaction {x}×{y}{held((x, y))}",
                      lambda p, x=x, y=y: plots.interaction_plot(result, p, x, y,
                                                                 labels=labels)))
+    if design_has_residuals(result):
+        jobs.append(("residuals", "Residual diagnostics: normal plot, residuals vs predicted, "
+                     "Cook's distance", lambda p: plots.residual_plots(result, diagnostics(result),
+                                                                       p)))
     if indices:
         jobs.append(("sobol", "Sobol' indices of the fitted surface: first order and total",
                      lambda p: plots.sobol_chart(indices, p, labels=labels)))

@@ -18,10 +18,17 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from oopdrake.doe.analysis import MODEL_ORDERS, FitResult, fit_response
+from oopdrake.doe.analysis import (
+    MODEL_ORDERS,
+    FitResult,
+    fit_response,
+    hierarchical_closure,
+    term_factors,
+)
 from oopdrake.errors import UserError
 
-__all__ = ["ModelOrder", "fit_summary", "format_fit_summary"]
+__all__ = ["Diagnostics", "ModelOrder", "backward_elimination", "diagnostics", "fit_summary",
+           "format_fit_summary", "ols_of"]
 
 
 @dataclass(frozen=True)
@@ -107,3 +114,70 @@ def format_fit_summary(response: str, rows: list[ModelOrder], unicode: bool = Tr
                  "is no pure error and no lack-of-fit test; the suggested model has the "
                  "smallest PRESS (leave-one-out prediction error).")
     return "\n".join(lines)
+
+
+def _design_matrix(fit: FitResult, coded: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The model matrix (intercept first, then ``fit.terms``) at coded factor values."""
+    n = len(next(iter(coded.values())))
+    columns = [np.ones(n)]
+    for term in fit.terms:
+        columns.append(np.prod([np.asarray(coded[p], float) for p in term_factors(term)],
+                               axis=0))
+    return np.column_stack(columns)
+
+
+def ols_of(fit: FitResult):
+    """The statsmodels OLS results of a fit (coded factors), for influence and prediction."""
+    import statsmodels.api as sm
+
+    data = fit.data
+    coded = fit.coded_levels({k: data[k].to_numpy() for k in fit.keys})
+    return sm.OLS(data[fit.response].to_numpy(float), _design_matrix(fit, coded)).fit()
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Per-run residual diagnostics of a fit (statsmodels ``OLSInfluence``)."""
+
+    predicted: np.ndarray
+    residual: np.ndarray
+    studentized: np.ndarray  #: externally studentized residuals
+    leverage: np.ndarray  #: diagonal of the hat matrix
+    cooks_distance: np.ndarray
+
+
+def diagnostics(fit: FitResult) -> Diagnostics:
+    """Residuals, externally studentized residuals, leverage and Cook's distance of every run;
+    UserError without residual degrees of freedom (a saturated fit has no residuals)."""
+    from statsmodels.stats.outliers_influence import OLSInfluence
+
+    if fit.residual_df <= 0:
+        raise UserError(f"{fit.response}: no residual degrees of freedom, no diagnostics")
+    ols = ols_of(fit)
+    influence = OLSInfluence(ols)
+    with np.errstate(all="ignore"):
+        return Diagnostics(np.asarray(ols.fittedvalues), np.asarray(ols.resid),
+                           np.asarray(influence.resid_studentized_external),
+                           np.asarray(influence.hat_matrix_diag),
+                           np.asarray(influence.cooks_distance[0]))
+
+
+def backward_elimination(runs: pd.DataFrame, factors: Mapping[str, tuple[float, float]],
+                         response: str, start: str = "quadratic",
+                         alpha_out: float = 0.1) -> FitResult:
+    """Backward elimination that keeps hierarchy (Design-Expert's "backward", α out 0.1):
+    from the ``start`` model, drop the term with the largest p-value above ``alpha_out`` among
+    the terms no other term needs, refit, and repeat until every removable term is below it."""
+    fit = fit_response(runs, factors, response, start)
+    keys = list(factors)
+    while fit.residual_df > 0:
+        needed = set()
+        for term in fit.terms:
+            needed.update(t for t in hierarchical_closure([term], keys) if t != term)
+        removable = [e for e in fit.effects if e.term not in needed and e.p_value is not None]
+        worst = max(removable, key=lambda e: e.p_value, default=None)
+        if worst is None or worst.p_value <= alpha_out:
+            break
+        terms = [t for t in fit.terms if t != worst.term]
+        fit = fit_response(runs, factors, response, " + ".join(terms) if terms else "1")
+    return fit
