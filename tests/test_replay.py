@@ -20,11 +20,11 @@ from oopdrake.replay import TIME_SCALE
 def replay(tmp_path_factory):
     out = tmp_path_factory.mktemp("replay")
     html = out / "bag.html"
-    # A 6 × 8 bag keeps the page light: with the 10 × 13 default's 260 panel meshes, headless
-    # Chromium hung in 7 of 8 starts on a loaded 2-core machine (the 6 × 8 page: 1 of 6).
+    # The default 10 × 13 bag: one opaque column per panel (130 meshes; it had a face and a
+    # translucent column each, 260 meshes, whose page hung headless Chromium in 5 of 20
+    # starts beside a running batch, against 3 of 20 now and 0 of 10 for a blank page).
     code = main(["run", "scenarios/free_deployment.yaml", "--out", str(out / "run"),
-                 "--record", str(html), "--set", "duration_s=0.03",
-                 "--set", "airbag.panel_rows=6", "--set", "airbag.panel_cols=8"])
+                 "--record", str(html), "--set", "duration_s=0.03"])
     assert code == 0
     return html
 

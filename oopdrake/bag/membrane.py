@@ -199,8 +199,7 @@ def add_bag(
     plate = panel_plate(a, b)
     joints: list[PrismaticJoint] = []
     ids = []
-    face_color = np.array([0.95, 0.95, 0.9, 0.9])
-    column_color = np.array([0.9, 0.9, 0.85, 0.35])
+    face_color = np.array([0.95, 0.95, 0.9, 1.0])
     for i, (cx, cy) in enumerate(layout.panel_centres_m()):
         body = plant.AddRigidBody(
             f"panel_{i}", instance,
@@ -219,12 +218,11 @@ def add_bag(
             shape = Box(0.98 * a, 0.98 * b, contact.thickness_m)
         ids.append(plant.RegisterCollisionGeometry(body, X_BG, shape, f"panel_{i}_contact",
                                                    props))
-        plant.RegisterVisualGeometry(body, RigidTransform([0.0, 0.0, -0.001]),
-                                     Box(a, b, 0.002), f"panel_{i}_face", face_color)
-        # A translucent column reaching back to the module: shows the local bag depth.
+        # One opaque column per panel, its front the face, reaching back a strap length: the
+        # local bag depth shows where it stands out of the module.
         L = layout.strap_length_m
-        plant.RegisterVisualGeometry(body, RigidTransform([0.0, 0.0, -0.5 * L - 0.002]),
-                                     Box(a, b, L), f"panel_{i}_column", column_color)
+        plant.RegisterVisualGeometry(body, RigidTransform([0.0, 0.0, -0.5 * L]),
+                                     Box(a, b, L), f"panel_{i}_face", face_color)
     mount_ids = plant.GetCollisionGeometriesForBody(mount_frame.body())
     manager = scene_graph.collision_filter_manager()
     manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(ids)))
