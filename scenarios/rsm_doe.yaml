@@ -18,7 +18,10 @@ configurations: [scenarios/twg_3_3_3_2_hiii3yo.yaml, scenarios/twg_3_3_3_5_hiii6
 # The study's question turned round: the bag that hurts the worst-off occupant least (the
 # largest %IARV of the three configurations), while it still deploys within the study's
 # 20-35 ms in every configuration (a bag in place in time to restrain: the weakest inflator
-# alone is not an answer).
+# alone is not an answer). Known gap: bag_time_to_deployed_s is the time to 95 % of the run's
+# own largest volume, which a weak bag that never unfolds meets early, so this goal still
+# finds the weakest inflator (README, "oopdrake optimize"); a measure of the bag in place by
+# 35 ms is the missing metric.
 goals:
   - {response: max_iarv_pct, goal: minimize, over: worst}
   - {response: bag_time_to_deployed_s, goal: in_range, low: 0.020, high: 0.035, over: each}
