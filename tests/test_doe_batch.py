@@ -423,7 +423,7 @@ def test_report_of_a_batch(baseline, tmp_path: Path) -> None:
     assert peak.loc["A", "coded"] > 0  # more gas, more pressure
     links = [part.split(")")[0] for part in md.split("](")[1:]]
     embedded = [k for k in links if any(kind in k for kind in ("half_normal", "contour_",
-                                                               "cube"))]
+                                                               "sobol", "cube"))]
     assert html.count("data:image/png;base64,") == len(embedded) > 0  # the rest are linked
     for link in links:
         assert (out / link).is_file() and f'href="{link}"' in html
