@@ -18,13 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from oopdrake.doe.analysis import (
-    MODEL_ORDERS,
-    FitResult,
-    fit_response,
-    hierarchical_closure,
-    term_factors,
-)
+from oopdrake.doe.analysis import FitResult, fit_response
+from oopdrake.doe.terms import MODEL_ORDERS, hierarchical_closure, term_factors
 from oopdrake.errors import UserError
 
 __all__ = ["Diagnostics", "ModelOrder", "backward_elimination", "diagnostics", "fit_summary",
