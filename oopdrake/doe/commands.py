@@ -178,13 +178,8 @@ def confirm(batch: Any, levels: dict[str, float], out: Path, workers: int
             ) -> dict[str, dict[str, float]]:
     """Simulate the design point ``levels`` in every configuration (``DIR/optimum/<config>/``,
     reused when already there with these parameters); ``{config: metrics}`` of the ok runs."""
-    from oopdrake.doe.batch import (
-        RunSpec,
-        _config_names,
-        expected_parameters,
-        reusable_summary,
-        run_local,
-    )
+    from oopdrake.doe.backends import run_local
+    from oopdrake.doe.batch import RunSpec, _config_names, expected_parameters, reusable_summary
     from oopdrake.results import read_summary
     from oopdrake.yamltext import number_text
 
