@@ -133,6 +133,13 @@ def test_optimize_command_confirms_the_optimum_by_simulation(tmp_path, capsys):
     # the bag deployed in the asked window at the optimum, as predicted and as simulated
     assert 0.012 <= entry["predicted"]["bag_time_to_deployed_s"] <= 0.025
     assert (out / "optimum" / "free_deployment" / "summary.json").is_file()
+    from oopdrake.doe.report import write_report
+
+    write_report(out, responses=["bag_peak_pressure_pa"])
+    md = (out / "report.md").read_text()
+    section = md.split("## Optimised design point")[1]
+    simulated = entry["simulated"]["bag_peak_pressure_pa"]
+    assert f"{simulated:.4g}" in section and "prediction interval" in section
     capsys.readouterr()
     assert main(["optimize", str(design), "--out", str(out), "--workers", "2", "--quiet"]) == 0
     assert "(9 reused, 0 run now)" in capsys.readouterr().out

@@ -299,6 +299,42 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "x"
 
 
+def _optimum_blocks(out: Path, labels: dict[str, str]) -> list[Block]:
+    """The optimised design point of ``oopdrake optimize`` (DIR/optimum.json), if there is one:
+    its levels, desirability, and per configuration the predicted responses with their
+    prediction intervals beside the confirmation runs' simulated ones."""
+    path = out / "optimum.json"
+    if not path.is_file():
+        return []
+    try:
+        best = json.loads(path.read_text(encoding="utf-8"))
+        levels = ", ".join(f"{labels.get(k, k)} = {_num(v, '.4g')}"
+                           for k, v in best["factors"].items())
+        rows = []
+        for config, entry in best["configurations"].items():
+            for response, predicted in entry["predicted"].items():
+                band = entry["interval"].get(response)
+                simulated = entry["simulated"].get(response)
+                inside = "" if band is None or simulated is None else (
+                    "yes" if band[0] <= simulated <= band[1] else "**no**")
+                rows.append([config, response, _num(predicted, ".4g"),
+                             "n/a" if band is None else
+                             f"{_num(band[0], '.4g')} … {_num(band[1], '.4g')}",
+                             "n/a" if simulated is None else _num(simulated, ".4g"), inside])
+        goals = "; ".join(f"{g['response']} {g['goal']} over {g['over']}"
+                          for g in best.get("goals", []))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return [Heading(2, "Optimised design point"),
+                Para(f"{path.name} cannot be read ({type(exc).__name__}: {exc}).")]
+    return [Heading(2, "Optimised design point"),
+            Para(f"`oopdrake optimize` (goals: {goals}) found {levels}, overall "
+                 f"desirability {_num(best['objective'], '.3f')}. Predicted on the fitted "
+                 "surfaces with 95 % prediction intervals, and simulated in every "
+                 "configuration (confirmation runs):"),
+            Table(["configuration", "response", "predicted", "95 % prediction interval",
+                   "simulated", "inside"], rows)]
+
+
 def design_has_residuals(result: FitResult) -> bool:
     """True when a fit leaves residual degrees of freedom (not a saturated 2^k)."""
     return result.residual_df > 0
@@ -752,6 +788,7 @@ def write_report(out_dir: str | Path, responses: Sequence[str] | None = None) ->
         blocks.append(Para("Scenario overrides applied to every run: "
                            + ", ".join(meta["overrides"]) + "."))
     blocks += _assumptions(factors, meta, out)
+    blocks += _optimum_blocks(out, labels)
 
     fig_root = out / "figures"
     tmp_figs = Path(tempfile.mkdtemp(prefix=".figures.", dir=out))
