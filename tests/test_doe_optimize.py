@@ -143,3 +143,10 @@ def test_optimize_command_confirms_the_optimum_by_simulation(tmp_path, capsys):
     capsys.readouterr()
     assert main(["optimize", str(design), "--out", str(out), "--workers", "2", "--quiet"]) == 0
     assert "(9 reused, 0 run now)" in capsys.readouterr().out
+    # a goal on a response the runs do not have: one line naming the file, the runs kept
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(design.read_text().replace("bag_peak_pressure_pa", "peak_pressure"))
+    assert main(["optimize", str(bad), "--out", str(out), "--workers", "2", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(bad) in err and "'peak_pressure'" in err
+    assert "Traceback" not in err and len(list((out / "runs").rglob("summary.json"))) >= 9

@@ -70,6 +70,8 @@ def test_box_behnken_takes_edge_midpoints_and_needs_three_factors():
     assert len({tuple(p) for p in edges}) == 12
     with pytest.raises(UserError, match="at least 3 factors"):
         box_behnken(FACTORS[:2])
+    with pytest.raises(UserError, match="at least 2 factors"):
+        face_centered_ccd(FACTORS[:1])
 
 
 @pytest.mark.parametrize("kind", ["latin_hypercube", "sobol"])

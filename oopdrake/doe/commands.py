@@ -140,7 +140,10 @@ def run_optimize(args: argparse.Namespace) -> int:
     print(f"{len(result.table)} runs: {result.failed} failed ({result.reused} reused, "
           f"{result.ran} run now)")
     runs, factors, _ = read_batch(out)
-    best = optimize(runs, factors, batch.design.goals, batch.design.design)
+    try:
+        best = optimize(runs, factors, batch.design.goals, batch.design.design)
+    except UserError as exc:
+        raise UserError(f"{args.design}: {exc} (the runs are kept in {out})") from None
     simulated = confirm(batch, best.levels, out, args.workers or os.cpu_count() or 1)
     responses = list(dict.fromkeys(g.response for g in batch.design.goals))
     configurations = {}

@@ -223,6 +223,10 @@ def face_centered_ccd(factors: Sequence[Factor], center_points: int = 1) -> pd.D
 
     _check_factor_list(factors)
     center_points = _check_center_points(center_points)
+    if len(factors) < 2:
+        raise UserError("a central composite design needs at least 2 factors (with one, its "
+                        "axial points are its cube points); use full_factorial with "
+                        "center_points")
     cube = full_factorial(factors, 0)
     keys = [f.key for f in factors]
     points = ccdesign(len(factors), center=(0, 0), face="ccf")

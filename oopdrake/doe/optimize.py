@@ -50,7 +50,9 @@ def fit_goal_surfaces(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequ
         surfaces[config] = {}
         for response in dict.fromkeys(g.response for g in goals):
             if response not in runs.columns:
-                raise UserError(f"goal response {response!r} is not a column of runs.csv")
+                metrics = [c for c in runs.columns if c.startswith(("iarv_pct_", "max_", "bag_"))]
+                raise UserError(f"goal response {response!r} is not a column of runs.csv (for "
+                                f"instance: {', '.join(metrics[:6])})")
             fit = fit_one(ok, factors, response, design)
             if fit.result is None:
                 raise UserError(f"configuration {config}: {response} cannot be fitted "
