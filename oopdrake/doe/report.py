@@ -41,7 +41,13 @@ from oopdrake.atomic import write_text_atomic
 from oopdrake.doe.analysis import FitResult, fit_response
 from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
-from oopdrake.doe.rsm import ModelOrder, diagnostics, fit_summary
+from oopdrake.doe.rsm import (
+    FIT_SUMMARY_NOTE,
+    ModelOrder,
+    diagnostics,
+    fit_summary,
+    fit_summary_table,
+)
 from oopdrake.doe.sensitivity import SobolIndex, sobol_indices
 from oopdrake.errors import UserError
 from oopdrake.injury.iarv import IARV_FLAG_PCT
@@ -615,18 +621,8 @@ def _response_blocks(config: str, fit: ResponseFit, fig_dir: Path, rel: str,
         blocks.append(Para(f"Not fitted: {fit.reason}."))
         return blocks
     if fit.orders:
-        blocks.append(Para("Fit summary (sequential F of the terms each model order adds; no "
-                           "pure error: the simulator is deterministic, so the suggested model "
-                           "is the one with the smallest PRESS, the leave-one-out prediction "
-                           "error):"))
-        blocks.append(Table(
-            ["model", "coefficients", "residual df", "sequential p", "R²", "adjusted R²",
-             "predicted R²", "PRESS", ""],
-            [[r.order, str(r.n_coefficients), str(r.residual_df), _num(r.sequential_p, ".3g"),
-              _num(r.r_squared, ".4g"), _num(r.adj_r_squared, ".4g"),
-              _num(r.pred_r_squared, ".4g"), _num(r.press, ".4g"),
-              "suggested" if r.suggested else ""] if r.estimable else
-             [r.order, "aliased", "", "", "", "", "", "", ""] for r in fit.orders]))
+        blocks.append(Para(f"Fit summary. {FIT_SUMMARY_NOTE}"))
+        blocks.append(Table(*fit_summary_table(fit.orders)))
     blocks += [Para(f"Model {result.formula} on {result.n_runs} runs, residual df "
                     f"{result.residual_df}."),
                Para("Coded equation (factors −1 … +1):"), Equation(result.equation("coded")),

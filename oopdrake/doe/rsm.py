@@ -22,8 +22,8 @@ from oopdrake.doe.analysis import FitResult, fit_response
 from oopdrake.doe.terms import MODEL_ORDERS, hierarchical_closure, term_factors
 from oopdrake.errors import UserError
 
-__all__ = ["Diagnostics", "ModelOrder", "backward_elimination", "diagnostics", "fit_summary",
-           "format_fit_summary", "ols_of"]
+__all__ = ["FIT_SUMMARY_NOTE", "Diagnostics", "ModelOrder", "backward_elimination", "diagnostics",
+           "fit_summary", "fit_summary_table", "format_fit_summary", "ols_of"]
 
 
 @dataclass(frozen=True)
@@ -86,28 +86,44 @@ def fit_summary(runs: pd.DataFrame, factors: Mapping[str, tuple[float, float]],
     return rows
 
 
-def format_fit_summary(response: str, rows: list[ModelOrder], unicode: bool = True) -> str:
-    """The fit summary as text (the same wording for the CLI and the report)."""
+#: What the fit summary compares and how it suggests a model (the CLI and the report say it so).
+FIT_SUMMARY_NOTE = ("Sequential F tests the terms each model order adds. The simulator is "
+                    "deterministic: repeated runs give the same number, so there is no pure "
+                    "error and no lack-of-fit test; the suggested model has the smallest PRESS "
+                    "(the leave-one-out prediction error).")
+
+
+def fit_summary_table(rows: list[ModelOrder], unicode: bool = True
+                      ) -> tuple[list[str], list[list[str]]]:
+    """The fit summary as a header and rows of text (one rendering for CLI and report)."""
     r2 = "R²" if unicode else "R^2"
 
     def num(x: float | None, fmt: str = ".4g") -> str:
         return "n/a" if x is None or not math.isfinite(x) else format(x, fmt)
 
-    lines = [f"Fit summary of {response} (sequential F: the terms each order adds):",
-             f"  {'model':<10}{'coefs':>6}{'res df':>7}{'F':>10}{'p':>10}{r2:>8}"
-             f"{'adj ' + r2:>10}{'pred ' + r2:>10}{'PRESS':>12}"]
+    header = ["model", "coefficients", "residual df", "sequential F", "sequential p", r2,
+              f"adjusted {r2}", f"predicted {r2}", "PRESS", ""]
+    body = []
     for r in rows:
         if not r.estimable:
-            lines.append(f"  {r.order:<10}{'aliased: the runs cannot estimate it':>40}")
+            body.append([r.order, "aliased", "", "", "", "", "", "", "", ""])
             continue
-        mark = "  suggested" if r.suggested else ""
-        lines.append(f"  {r.order:<10}{r.n_coefficients:>6}{r.residual_df:>7}"
-                     f"{num(r.sequential_f):>10}{num(r.sequential_p, '.3g'):>10}"
-                     f"{num(r.r_squared):>8}{num(r.adj_r_squared):>10}"
-                     f"{num(r.pred_r_squared):>10}{num(r.press):>12}{mark}")
-    lines.append("The simulator is deterministic: repeated runs give the same number, so there "
-                 "is no pure error and no lack-of-fit test; the suggested model has the "
-                 "smallest PRESS (leave-one-out prediction error).")
+        body.append([r.order, str(r.n_coefficients), str(r.residual_df), num(r.sequential_f),
+                     num(r.sequential_p, ".3g"), num(r.r_squared), num(r.adj_r_squared),
+                     num(r.pred_r_squared), num(r.press), "suggested" if r.suggested else ""])
+    return header, body
+
+
+def format_fit_summary(response: str, rows: list[ModelOrder], unicode: bool = True) -> str:
+    """The fit summary as text for the CLI (the table of :func:`fit_summary_table`)."""
+    header, body = fit_summary_table(rows, unicode)
+    widths = [max(len(row[i]) for row in [header, *body]) for i in range(len(header))]
+    lines = [f"Fit summary of {response}:"]
+    for row in [header, *body]:
+        lines.append("  " + "  ".join(cell.rjust(w) if i else cell.ljust(w)
+                                      for i, (cell, w) in enumerate(zip(row, widths,
+                                                                        strict=True))).rstrip())
+    lines.append(FIT_SUMMARY_NOTE)
     return "\n".join(lines)
 
 
