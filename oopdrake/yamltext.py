@@ -10,6 +10,7 @@ not allowed rather than reported as a syntax error.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
@@ -71,6 +72,24 @@ def as_number(value: Any) -> Any:
     if isinstance(value, str) and FLOAT_TEXT.match(value.strip()):
         return float(value)
     return value
+
+
+def finite_number(path: Any, where: str, value: Any) -> float:
+    """A finite float from a YAML number or numeric string (``1e-2`` reads as a string in
+    YAML 1.1), else a UserError naming the file and the field."""
+    if isinstance(value, bool) or value is None:
+        raise UserError(f"{path}: {where} = {value!r} is not a number; give a finite number")
+    if isinstance(value, int | float):
+        number = float(value)
+    elif isinstance(value, str):
+        number = as_number(value)
+        if isinstance(number, str):
+            raise UserError(f"{path}: {where} = {value!r} is not a number; give a finite number")
+    else:
+        raise UserError(f"{path}: {where} is a {type(value).__name__}; give a finite number")
+    if not math.isfinite(number):
+        raise UserError(f"{path}: {where} = {value!r} must be a finite number")
+    return number
 
 
 def number_text(value: float) -> str:

@@ -191,28 +191,18 @@ def test_thorax_pendulum_force_inside_part572(child_pendulums, name):
     assert c.force_n[0] <= r.corridor_force_n <= c.force_n[1]
 
 
-def test_sid2s_thorax_without_arm_inside_572_196_corridor() -> None:
-    """49 CFR 572.196: 13.97 kg probe at 4.3 m/s on the middle rib, struck-side arm raised;
-    probe deceleration 14-18 g and every thoracic rib's peak deflection in its corridor."""
-    r = run_thorax_pendulum("sid2s")
-    c = CORRIDORS["sid2s"]
-    print(f"sid2s: peak probe force {r.peak_force_n:.0f} N (corridor {c.force_n}), "
-          f"rib_middle {1e3 * r.peak_deflection_m:.1f} mm, others "
-          f"{ {k: round(1e3 * v, 1) for k, v in r.other_peak_deflections_m.items()} }")
-    assert c.force_n[0] <= r.peak_force_n <= c.force_n[1]
-    assert c.deflection_m[0] <= r.peak_deflection_m <= c.deflection_m[1]
-    for channel, (low, high) in c.other_deflections_m:
-        assert low <= r.other_peak_deflections_m[channel] <= high, channel
-
-
-def test_sid2s_abdomen_without_arm_inside_572_197_corridor() -> None:
-    """49 CFR 572.197: 13.97 kg probe (Ø 76.2 mm) at 4.3 m/s on the abdominal ribs, struck-
-    side arm raised; probe deceleration 12-16 g and both abdominal ribs in their corridors."""
-    c = ABDOMEN_CORRIDORS["sid2s"]
+@pytest.mark.parametrize("corridor", [CORRIDORS["sid2s"], ABDOMEN_CORRIDORS["sid2s"]],
+                         ids=["thorax_572_196", "abdomen_572_197"])
+def test_sid2s_without_arm_inside_its_572_corridors(corridor) -> None:
+    """49 CFR 572.196: 13.97 kg probe at 4.3 m/s on the middle rib, probe deceleration 14-18 g
+    and every thoracic rib's peak deflection in its corridor; 572.197: the same probe
+    (Ø 76.2 mm) on the abdominal ribs, 12-16 g and both abdominal ribs in their corridors.
+    The struck-side arm is raised in both."""
+    c = corridor
     r = run_thorax_pendulum("sid2s", corridor=c)
-    print(f"sid2s abdomen: peak probe force {r.peak_force_n:.0f} N (corridor {c.force_n}), "
-          f"abdomen_upper {1e3 * r.peak_deflection_m:.1f} mm, abdomen_lower "
-          f"{1e3 * r.other_peak_deflections_m['abdomen_lower']:.1f} mm")
+    print(f"sid2s {c.channel}: peak probe force {r.peak_force_n:.0f} N (corridor {c.force_n}), "
+          f"{c.channel} {1e3 * r.peak_deflection_m:.1f} mm, others "
+          f"{ {k: round(1e3 * v, 1) for k, v in r.other_peak_deflections_m.items()} }")
     assert c.force_n[0] <= r.peak_force_n <= c.force_n[1]
     assert c.deflection_m[0] <= r.peak_deflection_m <= c.deflection_m[1]
     for channel, (low, high) in c.other_deflections_m:

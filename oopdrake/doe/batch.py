@@ -76,6 +76,7 @@ __all__ = [
     "execute_run",
     "load_batch_design",
     "plan_runs",
+    "point_spec",
     "reusable_summary",
     "run_batch",
     "runs_table",
@@ -216,7 +217,7 @@ def plan_runs(batch: BatchDesign, out_dir: str | Path) -> list[RunSpec]:
             "to the design file"
         )
     out = Path(out_dir).resolve()
-    names = _config_names(design.configurations, design.path)
+    names = config_names(design)
     table = design.table()
     labels = list(table["label"])
     counter = 0
@@ -224,22 +225,33 @@ def plan_runs(batch: BatchDesign, out_dir: str | Path) -> list[RunSpec]:
         if lab == "center":
             counter += 1
             labels[i] = f"center_{counter}"
-    fields = {f.key: f.field for f in design.factors}
     specs: list[RunSpec] = []
     for config, name in zip(design.configurations, names, strict=True):
         for row, label in zip(table.itertuples(index=False), labels, strict=True):
             levels = {f.key: _level(f, float(getattr(row, f"{f.key}_coded")))
                       for f in design.factors}
-            assignments = tuple(
-                f"{f.field}={number_text(levels[f.key])}" for f in design.factors
-            )
-            specs.append(RunSpec(
-                index=len(specs), config=name, scenario=Path(config).resolve(), label=label,
-                std_order=int(row.std_order), run_order=int(row.run_order), levels=levels,
-                fields=fields, overrides=tuple(batch.overrides) + assignments,
-                folder=out / RUNS_DIR / name / label,
-            ))
+            specs.append(point_spec(batch, len(specs), config, name, label, levels,
+                                    out / RUNS_DIR / name / label,
+                                    int(row.std_order), int(row.run_order)))
     return specs
+
+
+def point_spec(batch: BatchDesign, index: int, config: Path, name: str, label: str,
+               levels: dict[str, float], folder: Path, std_order: int = 0,
+               run_order: int = 0) -> RunSpec:
+    """The run of one design point (actual factor ``levels``) in one configuration: the
+    batch's overrides, then each factor's field set to its level."""
+    design = batch.design
+    assignments = tuple(f"{f.field}={number_text(levels[f.key])}" for f in design.factors)
+    return RunSpec(index=index, config=name, scenario=Path(config).resolve(), label=label,
+                   std_order=std_order, run_order=run_order, levels=dict(levels),
+                   fields={f.key: f.field for f in design.factors},
+                   overrides=tuple(batch.overrides) + assignments, folder=folder)
+
+
+def config_names(design: Design) -> list[str]:
+    """The run-folder name of each configuration of a design (its file's stem)."""
+    return _config_names(design.configurations, design.path)
 
 
 def validate_configurations(batch: BatchDesign) -> None:

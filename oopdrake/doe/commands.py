@@ -127,7 +127,7 @@ def run_optimize(args: argparse.Namespace) -> int:
 
     from oopdrake.atomic import write_text_atomic
     from oopdrake.doe.batch import load_batch_design, run_batch
-    from oopdrake.doe.optimize import optimize
+    from oopdrake.doe.optimize import inside_interval, optimize
     from oopdrake.doe.report import read_batch
     from oopdrake.errors import UserError
 
@@ -154,7 +154,7 @@ def run_optimize(args: argparse.Namespace) -> int:
                                   "simulated": sim}
         for response in responses:
             band, value = best.interval[config].get(response), sim.get(response)
-            if band is not None and value is not None and not band[0] <= value <= band[1]:
+            if inside_interval(band, value) is False:
                 outside.append(f"{config}/{response}: simulated {value:.4g} outside the "
                                f"prediction interval {band[0]:.4g} … {band[1]:.4g}")
     payload = {"factors": best.levels, "objective": best.objective,
@@ -182,20 +182,14 @@ def confirm(batch: Any, levels: dict[str, float], out: Path, workers: int
     """Simulate the design point ``levels`` in every configuration (``DIR/optimum/<config>/``,
     reused when already there with these parameters); ``{config: metrics}`` of the ok runs."""
     from oopdrake.doe.backends import run_local
-    from oopdrake.doe.batch import RunSpec, _config_names, expected_parameters, reusable_summary
+    from oopdrake.doe.batch import config_names, expected_parameters, point_spec, reusable_summary
     from oopdrake.results import read_summary
-    from oopdrake.yamltext import number_text
 
     design = batch.design
-    fields = {f.key: f.field for f in design.factors}
-    assignments = tuple(f"{f.field}={number_text(levels[f.key])}" for f in design.factors)
-    specs = [RunSpec(index=i, config=name, scenario=Path(config).resolve(), label="optimum",
-                     std_order=0, run_order=0, levels=dict(levels), fields=fields,
-                     overrides=tuple(batch.overrides) + assignments,
-                     folder=out.resolve() / "optimum" / name)
-             for i, (config, name) in enumerate(zip(
-                 design.configurations, _config_names(design.configurations, design.path),
-                 strict=True))]
+    specs = [point_spec(batch, i, config, name, "optimum", levels,
+                        out.resolve() / "optimum" / name)
+             for i, (config, name) in enumerate(zip(design.configurations,
+                                                    config_names(design), strict=True))]
     todo = [s for s in specs if reusable_summary(s, expected_parameters(s)) is None]
     if todo:
         run_local([s.task() for s in todo], min(workers, len(todo)), lambda task, outcome: None)

@@ -48,7 +48,7 @@ import pandas as pd
 
 from oopdrake.doe.goals import Goal, parse_goals
 from oopdrake.errors import UserError
-from oopdrake.yamltext import as_number
+from oopdrake.yamltext import finite_number
 from oopdrake.yamltext import load as load_yaml
 
 __all__ = [
@@ -156,6 +156,14 @@ def _check_factor_list(factors: Sequence[Factor]) -> None:
         raise UserError(f"duplicate factor key(s) {', '.join(dup)}")
 
 
+def _check_center_points(center_points: Any) -> int:
+    if isinstance(center_points, bool) or not isinstance(center_points, int | np.integer):
+        raise UserError(f"center_points = {center_points!r} must be an integer >= 0")
+    if center_points < 0:
+        raise UserError(f"center_points = {center_points} must be an integer >= 0")
+    return int(center_points)
+
+
 def full_factorial(factors: Sequence[Factor], center_points: int = 0) -> pd.DataFrame:
     """2^k run table in Yates standard order, centre points (if any) appended at the end.
 
@@ -164,10 +172,7 @@ def full_factorial(factors: Sequence[Factor], center_points: int = 0) -> pd.Data
     centre) and ``<key>`` (actual levels), in factor order.
     """
     _check_factor_list(factors)
-    if isinstance(center_points, bool) or not isinstance(center_points, int | np.integer):
-        raise UserError(f"center_points = {center_points!r} must be an integer >= 0")
-    if center_points < 0:
-        raise UserError(f"center_points = {center_points} must be an integer >= 0")
+    center_points = _check_center_points(center_points)
     k = len(factors)
     n_fact = 2**k
     n = n_fact + int(center_points)
@@ -205,14 +210,6 @@ def _point_table(factors: Sequence[Factor], coded: np.ndarray, labels: Sequence[
 
 def _signed(key: str, coded: float) -> str:
     return f"{key}{'-' if coded < 0 else '+'}"
-
-
-def _check_center_points(center_points: Any) -> int:
-    if isinstance(center_points, bool) or not isinstance(center_points, int | np.integer):
-        raise UserError(f"center_points = {center_points!r} must be an integer >= 0")
-    if center_points < 0:
-        raise UserError(f"center_points = {center_points} must be an integer >= 0")
-    return int(center_points)
 
 
 def face_centered_ccd(factors: Sequence[Factor], center_points: int = 1) -> pd.DataFrame:
@@ -342,41 +339,22 @@ class Design:
         """``{key: (low, high)}``, the form :func:`oopdrake.doe.analysis.fit_response` takes."""
         return {f.key: (f.low, f.high) for f in self.factors}
 
-    def run_order(self) -> np.ndarray:
-        """0-based row order in which to run the table (standard order when seed is None)."""
-        if self.seed is None:
-            return np.arange(self.n_runs)
-        return randomized_run_order(self.n_runs, self.seed)
+    def run_order(self, n_runs: int | None = None) -> np.ndarray:
+        """0-based row order in which to run the table (standard order when seed is None);
+        ``n_runs``: the table's length when the caller has it."""
+        n = self.n_runs if n_runs is None else n_runs
+        return np.arange(n) if self.seed is None else randomized_run_order(n, self.seed)
 
     def table(self) -> pd.DataFrame:
         """The run table in standard order plus a 1-based ``run_order`` column."""
         table = self.points_table()
         position = np.empty(len(table), dtype=int)
-        position[self.run_order()] = np.arange(1, len(table) + 1)
+        position[self.run_order(len(table))] = np.arange(1, len(table) + 1)
         table.insert(1, "run_order", position)
         return table
 
 
 # ----------------------------------------------------------------------------- YAML loading
-
-
-def _number(path: Path, where: str, value: Any) -> float:
-    """A finite float from a YAML number or numeric string, else UserError."""
-    if isinstance(value, bool) or value is None:
-        raise UserError(f"{path}: {where} = {value!r} is not a number; give a finite number")
-    if isinstance(value, int | float):
-        number = float(value)
-    elif isinstance(value, str):
-        number = as_number(value)
-        if isinstance(number, str):
-            raise UserError(f"{path}: {where} = {value!r} is not a number; give a finite number")
-    else:
-        raise UserError(
-            f"{path}: {where} is a {type(value).__name__}; give a finite number"
-        )
-    if not math.isfinite(number):
-        raise UserError(f"{path}: {where} = {value!r} must be a finite number")
-    return number
 
 
 def _nonneg_int(path: Path, where: str, value: Any) -> int:
@@ -432,8 +410,8 @@ def _parse_factor(
             "such as airbag.strap_length_m"
         )
     field_path = field_path.strip()
-    low = _number(path, f"{where}.low", spec["low"])
-    high = _number(path, f"{where}.high", spec["high"])
+    low = finite_number(path, f"{where}.low", spec["low"])
+    high = finite_number(path, f"{where}.high", spec["high"])
     if low == high:
         raise UserError(
             f"{path}: {where} ({field_path}): low == high == {low:g}; the two levels must differ"

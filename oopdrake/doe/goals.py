@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from oopdrake.errors import UserError
+from oopdrake.yamltext import finite_number
 
 __all__ = ["GOALS", "Goal", "desirability", "overall_desirability", "parse_goals"]
 
@@ -98,12 +99,6 @@ def overall_desirability(parts: Sequence[tuple[float, int]]) -> float:
     return float(math.exp(sum(r * math.log(d) for d, r in parts) / total))
 
 
-def _number(path: Path, where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise UserError(f"{path}: {where} = {value!r} must be a finite number")
-    return float(value)
-
-
 def parse_goals(path: Path, raw: Any) -> list[Goal]:
     """The ``goals`` list of a design file; every mistake is a one-line UserError."""
     if raw is None:
@@ -129,8 +124,8 @@ def parse_goals(path: Path, raw: Any) -> list[Goal]:
         over = entry.get("over", "worst")
         if over not in _OVER:
             raise UserError(f"{path}: {where}.over = {over!r}; allowed: {', '.join(_OVER)}")
-        limits = {k: _number(path, f"{where}.{k}", entry[k]) for k in ("low", "high", "target")
-                  if entry.get(k) is not None}
+        limits = {k: finite_number(path, f"{where}.{k}", entry[k])
+                  for k in ("low", "high", "target") if entry.get(k) is not None}
         if goal in ("in_range", "target") and not {"low", "high"} <= set(limits):
             raise UserError(f"{path}: {where}: goal {goal} needs low and high")
         if goal == "target" and "target" not in limits:
@@ -140,7 +135,7 @@ def parse_goals(path: Path, raw: Any) -> list[Goal]:
                             f"{limits['high']:g}")
         if goal == "target" and not limits["low"] <= limits["target"] <= limits["high"]:
             raise UserError(f"{path}: {where}: target must lie between low and high")
-        weight = _number(path, f"{where}.weight", entry.get("weight", 1.0))
+        weight = finite_number(path, f"{where}.weight", entry.get("weight", 1.0))
         if not 0.1 <= weight <= 10.0:
             raise UserError(f"{path}: {where}.weight = {weight:g} must be in 0.1 … 10")
         importance = entry.get("importance", 3)

@@ -23,7 +23,7 @@ from oopdrake.doe.design import Factor
 from oopdrake.doe.goals import Goal, desirability, overall_desirability, worst
 from oopdrake.errors import UserError
 
-__all__ = ["Optimum", "fit_goal_surfaces", "optimize", "prediction_interval"]
+__all__ = ["Optimum", "fit_goal_surfaces", "inside_interval", "optimize", "prediction_interval"]
 
 
 @dataclass
@@ -159,3 +159,11 @@ def prediction_interval(fit: FitResult, levels: Mapping[str, float],
     frame = ols.get_prediction(_design_matrix(fit, point)).summary_frame(alpha=alpha)
     low, high = float(frame["obs_ci_lower"].iloc[0]), float(frame["obs_ci_upper"].iloc[0])
     return [low, high] if math.isfinite(low) and math.isfinite(high) else None
+
+
+def inside_interval(band: Sequence[float] | None, value: float | None) -> bool | None:
+    """Whether a confirmation run's ``value`` lies in its prediction interval ``band``
+    (None when either is missing)."""
+    if band is None or value is None:
+        return None
+    return band[0] <= value <= band[1]

@@ -309,6 +309,8 @@ def _optimum_blocks(out: Path, labels: dict[str, str]) -> list[Block]:
     """The optimised design point of ``oopdrake optimize`` (DIR/optimum.json), if there is one:
     its levels, desirability, and per configuration the predicted responses with their
     prediction intervals beside the confirmation runs' simulated ones."""
+    from oopdrake.doe.optimize import inside_interval
+
     path = out / "optimum.json"
     if not path.is_file():
         return []
@@ -321,8 +323,8 @@ def _optimum_blocks(out: Path, labels: dict[str, str]) -> list[Block]:
             for response, predicted in entry["predicted"].items():
                 band = entry["interval"].get(response)
                 simulated = entry["simulated"].get(response)
-                inside = "" if band is None or simulated is None else (
-                    "yes" if band[0] <= simulated <= band[1] else "**no**")
+                inside = {None: "", True: "yes", False: "**no**"}[
+                    inside_interval(band, simulated)]
                 rows.append([config, response, _num(predicted, ".4g"),
                              "n/a" if band is None else
                              f"{_num(band[0], '.4g')} … {_num(band[1], '.4g')}",
