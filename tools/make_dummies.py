@@ -81,13 +81,14 @@ def to_sdf(lay: Layout) -> str:
       <inertial><mass>{_f(link.mass_kg)}</mass><inertia><ixx>{_f(ixx)}</ixx><iyy>{_f(iyy)}</iyy>
         <izz>{_f(izz)}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia></inertial>{geoms}
     </link>""")
+    dashpot_nodes = {node for node, _, _ in lay.maxwell_arms}
     for j in lay.joints:
         spring = ""
         if j.kind == "revolute" and j.stiffness > 0:
             spring = (f"<spring_reference>0</spring_reference>"
                       f"<spring_stiffness>{_f(j.stiffness)}</spring_stiffness>")
         note = ""
-        if j.kind == "prismatic" and j.stiffness == 0.0:
+        if j.child in dashpot_nodes:
             note = ("\n      <!-- dashpot of the rib damping material (Maxwell arm): the node"
                     " joint's damping -->")
         elif j.kind == "prismatic":

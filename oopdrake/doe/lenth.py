@@ -31,9 +31,6 @@ def finite_or_none(x: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
-_finite = finite_or_none
-
-
 @dataclass(frozen=True)
 class LenthResult:
     """Lenth's pseudo standard error and margins of error of a set of m effects."""
@@ -51,11 +48,11 @@ class LenthResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: pse, me, sme, n_effects, df, alpha."""
         return {
-            "pse": _finite(self.pse),
-            "me": _finite(self.me),
-            "sme": _finite(self.sme),
+            "pse": finite_or_none(self.pse),
+            "me": finite_or_none(self.me),
+            "sme": finite_or_none(self.sme),
             "n_effects": self.n_effects,
-            "df": _finite(self.df),
+            "df": finite_or_none(self.df),
             "alpha": self.alpha,
         }
 

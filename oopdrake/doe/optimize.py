@@ -1,6 +1,6 @@
 """Numerical optimisation on fitted response surfaces (Design-Expert style), no Drake.
 
-Each goal's response is fitted per configuration (:func:`oopdrake.doe.report.fit_one`: the
+Each goal's response is fitted per configuration (:func:`oopdrake.doe.rsm.fit_one`: the
 model the fit summary suggests for a response-surface design, the saturated model of a 2^k),
 the goals' desirabilities are combined into D (:mod:`oopdrake.doe.goals`) and D is maximised
 over the factor ranges with ``scipy.optimize.differential_evolution`` (seeded: the same batch
@@ -11,7 +11,6 @@ optimum, :mod:`oopdrake.doe.commands`) are judged against them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -21,6 +20,7 @@ import pandas as pd
 from oopdrake.doe.analysis import FitResult
 from oopdrake.doe.design import Factor
 from oopdrake.doe.goals import Goal, desirability, overall_desirability, worst
+from oopdrake.doe.rsm import fit_one, prediction_interval
 from oopdrake.errors import UserError
 
 __all__ = ["Optimum", "fit_goal_surfaces", "inside_interval", "optimize", "prediction_interval"]
@@ -40,8 +40,6 @@ class Optimum:
 def fit_goal_surfaces(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequence[Goal],
                       design: str) -> dict[str, dict[str, FitResult]]:
     """``{config: {response: fit}}`` for every goal's response in every configuration."""
-    from oopdrake.doe.report import fit_one
-
     if not goals:
         raise UserError("no goals: add 'goals:' to the design file (see oopdrake/doe/goals.py)")
     surfaces: dict[str, dict[str, FitResult]] = {}
@@ -82,9 +80,8 @@ def _limits(goal: Goal, runs: pd.DataFrame, predicted_at, factors: Sequence[Fact
     if values.empty:
         raise UserError(f"goal response {goal.response!r} has no finite value in runs.csv")
     low, high = float(values.min()), float(values.max())
-    if goal.goal in ("minimize", "maximize") and (
-            (goal.goal == "minimize" and goal.low is None)
-            or (goal.goal == "maximize" and goal.high is None)):
+    if (goal.goal == "minimize" and goal.low is None) or (
+            goal.goal == "maximize" and goal.high is None):
         sign = 1.0 if goal.goal == "minimize" else -1.0
 
         def judged(x: np.ndarray) -> float:
@@ -144,21 +141,6 @@ def optimize(runs: pd.DataFrame, factors: Sequence[Factor], goals: Sequence[Goal
                 for c, fits in surfaces.items()}
     return Optimum(levels, overall_desirability([(p["d"], p["importance"]) for p in parts]),
                    predicted, interval, parts)
-
-
-def prediction_interval(fit: FitResult, levels: Mapping[str, float],
-                        alpha: float = 0.05) -> list[float] | None:
-    """The (1 − alpha) prediction interval of one new run at ``levels`` (actual units), from
-    statsmodels' ``get_prediction``; None without residual degrees of freedom."""
-    from oopdrake.doe.rsm import _design_matrix, ols_of
-
-    if fit.residual_df <= 0:
-        return None
-    ols = ols_of(fit)
-    point = fit.coded_levels({k: np.atleast_1d(v) for k, v in levels.items()})
-    frame = ols.get_prediction(_design_matrix(fit, point)).summary_frame(alpha=alpha)
-    low, high = float(frame["obs_ci_lower"].iloc[0]), float(frame["obs_ci_upper"].iloc[0])
-    return [low, high] if math.isfinite(low) and math.isfinite(high) else None
 
 
 def inside_interval(band: Sequence[float] | None, value: float | None) -> bool | None:

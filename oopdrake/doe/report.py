@@ -34,18 +34,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from oopdrake.atomic import write_text_atomic
-from oopdrake.doe.analysis import FitResult, fit_response
+from oopdrake.doe.analysis import FitResult
 from oopdrake.doe.batch import LEAD_COLUMNS, STATUS_COLUMNS
 from oopdrake.doe.design import Factor
 from oopdrake.doe.rsm import (
     FIT_SUMMARY_NOTE,
-    ModelOrder,
+    ResponseFit,
     diagnostics,
-    fit_summary,
+    fit_one,
     fit_summary_table,
 )
 from oopdrake.doe.sensitivity import SobolIndex, sobol_indices
@@ -241,54 +240,6 @@ def default_responses(runs: pd.DataFrame, factors: Sequence[Factor]) -> list[str
 # ----------------------------------------------------------------------------- fitting
 
 
-@dataclass
-class ResponseFit:
-    """One response of one configuration: the fit, or why there is none."""
-
-    response: str
-    result: FitResult | None
-    reason: str = ""
-    notes: list[str] = field(default_factory=list)
-    #: The fit summary (linear / 2FI / quadratic) of a response-surface design, else empty.
-    orders: list[ModelOrder] = field(default_factory=list)
-
-
-def fit_one(ok_runs: pd.DataFrame, factors: Sequence[Factor], response: str,
-            design: str = "full_factorial") -> ResponseFit:
-    """Fit of ``response`` on the runs with a finite value, if they can estimate it: the
-    saturated model of a two-level factorial, or for any other design the model its fit
-    summary suggests (smallest PRESS among linear, 2FI and quadratic)."""
-    values = pd.to_numeric(ok_runs[response], errors="coerce").to_numpy(dtype=float)
-    finite = np.isfinite(values)
-    notes = []
-    if not finite.any():
-        return ResponseFit(response, None, "no run has a finite value")
-    if not finite.all():
-        missing = ", ".join(ok_runs.loc[~finite, "label"].astype(str))
-        notes.append(f"no value (NaN) in run(s) {missing}; fitted on the {int(finite.sum())} "
-                     "other runs if they can estimate the model")
-    used = ok_runs.loc[finite].copy()
-    used[response] = values[finite]
-    y = values[finite]
-    if float(np.ptp(y)) <= 1e-12 * max(float(np.max(np.abs(y))), 1e-300):
-        return ResponseFit(response, None, f"constant over the design ({y[0]:.6g}): no "
-                           "effect to estimate", notes)
-    levels = {f.key: (f.low, f.high) for f in factors}
-    orders: list[ModelOrder] = []
-    terms = None
-    if design != "full_factorial":
-        orders = fit_summary(used, levels, response)
-        terms = next((r.order for r in orders if r.suggested), "linear")
-    try:
-        result = fit_response(used, levels, response, terms)
-    except UserError as exc:
-        return ResponseFit(response, None, f"the {len(used)} runs with a value cannot estimate "
-                           f"the saturated model ({exc})", notes)
-    except Exception as exc:  # noqa: BLE001 - the report must not crash on one response
-        return ResponseFit(response, None, f"fit failed: {type(exc).__name__}: {exc}", notes)
-    return ResponseFit(response, result, "", notes, orders)
-
-
 def _largest(result: FitResult, n: int) -> list[str]:
     """The ``n`` factors with the largest |main effect|, in factor order."""
     main = {e.term: abs(e.effect) for e in result.screening if ":" not in e.term}
@@ -343,11 +294,6 @@ def _optimum_blocks(out: Path, labels: dict[str, str]) -> list[Block]:
                    "simulated", "inside"], rows)]
 
 
-def design_has_residuals(result: FitResult) -> bool:
-    """True when a fit leaves residual degrees of freedom (not a saturated 2^k)."""
-    return result.residual_df > 0
-
-
 def _sobol(result: FitResult, notes: list[str]) -> list[SobolIndex]:
     """Sobol' indices of a fitted surface (none, with a note, where they are undefined)."""
     try:
@@ -383,7 +329,7 @@ def _figures(result: FitResult, folder: Path, rel: str, labels: dict[str, str],
         jobs.append((f"interaction_{x}{y}", f"Interaction {x}×{y}{held((x, y))}",
                      lambda p, x=x, y=y: plots.interaction_plot(result, p, x, y,
                                                                 labels=labels)))
-    if design_has_residuals(result):
+    if result.residual_df > 0:  # a saturated 2^k has no residuals
         jobs.append(("residuals", "Residual diagnostics: normal plot, residuals vs predicted, "
                      "Cook's distance", lambda p: plots.residual_plots(result, diagnostics(result),
                                                                        p)))

@@ -11,19 +11,21 @@ which judges each order by how well it predicts the runs it was not fitted to. N
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
 from oopdrake.doe.analysis import FitResult, fit_response
+from oopdrake.doe.design import Factor
 from oopdrake.doe.terms import MODEL_ORDERS, hierarchical_closure, term_factors
 from oopdrake.errors import UserError
 
-__all__ = ["FIT_SUMMARY_NOTE", "Diagnostics", "ModelOrder", "backward_elimination", "diagnostics",
-           "fit_summary", "fit_summary_table", "format_fit_summary", "ols_of"]
+__all__ = ["FIT_SUMMARY_NOTE", "Diagnostics", "ModelOrder", "ResponseFit", "backward_elimination",
+           "diagnostics", "fit_one", "fit_summary", "fit_summary_table", "format_fit_summary",
+           "ols_of", "prediction_interval"]
 
 
 @dataclass(frozen=True)
@@ -127,6 +129,54 @@ def format_fit_summary(response: str, rows: list[ModelOrder], unicode: bool = Tr
     return "\n".join(lines)
 
 
+@dataclass
+class ResponseFit:
+    """One response of one configuration: the fit, or why there is none."""
+
+    response: str
+    result: FitResult | None
+    reason: str = ""
+    notes: list[str] = field(default_factory=list)
+    #: The fit summary (linear / 2FI / quadratic) of a response-surface design, else empty.
+    orders: list[ModelOrder] = field(default_factory=list)
+
+
+def fit_one(ok_runs: pd.DataFrame, factors: Sequence[Factor], response: str,
+            design: str = "full_factorial") -> ResponseFit:
+    """Fit of ``response`` on the runs with a finite value, if they can estimate it: the
+    saturated model of a two-level factorial, or for any other design the model its fit
+    summary suggests (smallest PRESS among linear, 2FI and quadratic)."""
+    values = pd.to_numeric(ok_runs[response], errors="coerce").to_numpy(dtype=float)
+    finite = np.isfinite(values)
+    notes = []
+    if not finite.any():
+        return ResponseFit(response, None, "no run has a finite value")
+    if not finite.all():
+        missing = ", ".join(ok_runs.loc[~finite, "label"].astype(str))
+        notes.append(f"no value (NaN) in run(s) {missing}; fitted on the {int(finite.sum())} "
+                     "other runs if they can estimate the model")
+    used = ok_runs.loc[finite].copy()
+    used[response] = values[finite]
+    y = values[finite]
+    if float(np.ptp(y)) <= 1e-12 * max(float(np.max(np.abs(y))), 1e-300):
+        return ResponseFit(response, None, f"constant over the design ({y[0]:.6g}): no "
+                           "effect to estimate", notes)
+    levels = {f.key: (f.low, f.high) for f in factors}
+    orders: list[ModelOrder] = []
+    terms = None
+    if design != "full_factorial":
+        orders = fit_summary(used, levels, response)
+        terms = next((r.order for r in orders if r.suggested), "linear")
+    try:
+        result = fit_response(used, levels, response, terms)
+    except UserError as exc:
+        return ResponseFit(response, None, f"the {len(used)} runs with a value cannot estimate "
+                           f"the {terms or 'saturated'} model ({exc})", notes)
+    except Exception as exc:  # noqa: BLE001 - the report must not crash on one response
+        return ResponseFit(response, None, f"fit failed: {type(exc).__name__}: {exc}", notes)
+    return ResponseFit(response, result, "", notes, orders)
+
+
 def _design_matrix(fit: FitResult, coded: Mapping[str, np.ndarray]) -> np.ndarray:
     """The model matrix (intercept first, then ``fit.terms``) at coded factor values."""
     n = len(next(iter(coded.values())))
@@ -192,3 +242,16 @@ def backward_elimination(runs: pd.DataFrame, factors: Mapping[str, tuple[float, 
         terms = [t for t in fit.terms if t != worst.term]
         fit = fit_response(runs, factors, response, " + ".join(terms) if terms else "1")
     return fit
+
+
+def prediction_interval(fit: FitResult, levels: Mapping[str, float],
+                        alpha: float = 0.05) -> list[float] | None:
+    """The (1 − alpha) prediction interval of one new run at ``levels`` (actual units), from
+    statsmodels' ``get_prediction``; None without residual degrees of freedom."""
+    if fit.residual_df <= 0:
+        return None
+    ols = ols_of(fit)
+    point = fit.coded_levels({k: np.atleast_1d(v) for k, v in levels.items()})
+    frame = ols.get_prediction(_design_matrix(fit, point)).summary_frame(alpha=alpha)
+    low, high = float(frame["obs_ci_lower"].iloc[0]), float(frame["obs_ci_upper"].iloc[0])
+    return [low, high] if math.isfinite(low) and math.isfinite(high) else None

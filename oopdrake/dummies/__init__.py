@@ -247,4 +247,3 @@ def add_dummy(
         joint = plant.GetJointByName(joint_name, instance)
         plant.AddForceElement(PrismaticSpring(joint, 0.0, spec.rib_stiffness_n_per_m[channel]))
     return instance
-

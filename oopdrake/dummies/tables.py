@@ -81,8 +81,9 @@ class DummyTable:
     #: Hip-pivot-to-knee-pivot length, m; None: 0.50 × sitting height (the adult proportion).
     upper_leg_length_m: float | None = None
     #: Viscoelastic rib damping material (a Maxwell arm, spring k1 in series with a dashpot
-    #: k1·τ, beside the rib spring and damper; oopdrake.dummies.add_dummy): k1 N/m per
-    #: channel (0 = none) and its relaxation time τ, s.
+    #: k1·τ, beside the rib spring and damper; built into the SDF by
+    #: oopdrake.dummies.layout.make_layout): k1 N/m per channel (0 = none) and its relaxation
+    #: time τ, s.
     rib_viscoelastic_stiffness_n_per_m: float = 0.0
     rib_viscoelastic_relaxation_s: float = 0.0
 
