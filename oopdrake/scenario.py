@@ -127,6 +127,10 @@ class AirbagConfig:
     # Laplace tension T = Δp·R, so a free span of the face curves with radius R on any panel
     # grid. 0 = no tension (panels independent, as pistons).
     face_tension_radius_m: float = ranged(DEFAULT_FACE_TENSION_RADIUS_M, 0.0, 1.0)
+    # What a face blocked short of its straps does with its slack side walls: "side_walls"
+    # spreads them sideways between the mount and the obstacle (at most (L − q)/2 wide, q the
+    # face edge's depth; oopdrake.bag.spill); "none" keeps the plain column of panels.
+    spill: str = chosen("side_walls", "side_walls", "none")
 
 
 @dataclass

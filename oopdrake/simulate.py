@@ -30,6 +30,8 @@ from oopdrake.bag.membrane import (
     add_bag,
 )
 from oopdrake.bag.occupant_load import BagLoadOnOccupant, load_metrics
+from oopdrake.bag.spill import SideWallSpill
+from oopdrake.bag.spill_view import LobeView
 from oopdrake.dummies import PACKAGE_XML
 from oopdrake.errors import UserError
 from oopdrake.gas import thermo
@@ -136,7 +138,8 @@ def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
     mount = _frame(plant, scenario.airbag.mount_frame)
     bag = add_bag(plant, scene_graph, bag_layout(scenario), mount,
                   pose_to_transform(scenario.airbag.module_pose),
-                  MembraneProperties(face_tension_radius_m=scenario.airbag.face_tension_radius_m),
+                  MembraneProperties(face_tension_radius_m=scenario.airbag.face_tension_radius_m,
+                                     side_wall_spill=scenario.airbag.spill == "side_walls"),
                   PanelContact(hydroelastic_modulus_pa=scenario.airbag.panel_hydroelastic_modulus_pa,
                                rigid=scenario.airbag.panel_contact == "rigid"))
     # The occupant, at its pose, free under gravity.
@@ -168,8 +171,16 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
     load = builder.AddNamedSystem("membrane_load", MembraneLoad(
         plant, bag, gas.model.p.ambient_pressure_pa, X_WM.rotation().col(2)))
+    spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
+        bag.spill, gas.model.p.ambient_pressure_pa, scenario.time_step_s))
     panel_state = plant.get_state_output_port(bag.model_instance)
     builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
+    builder.Connect(panel_state, spill.GetInputPort("panel_state"))
+    builder.Connect(gas.GetOutputPort("pressure_pa"), spill.GetInputPort("pressure_pa"))
+    builder.Connect(geometry.GetOutputPort("blocked_per_panel_m2"),
+                    spill.GetInputPort("blocked_per_panel_m2"))
+    for target in (geometry, load):
+        builder.Connect(spill.GetOutputPort("state"), target.GetInputPort("spill_state"))
     builder.Connect(plant.get_contact_results_output_port(),
                     geometry.GetInputPort("contact_results"))
     for name in ("volume_m3", "dvdt_m3_per_s", "leak_area_m2"):
@@ -206,6 +217,10 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
         params = MeshcatVisualizerParams(role=Role.kIllustration,
                                          publish_period=publish_period_s or 1 / 64)
         visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+        lobes = builder.AddNamedSystem("lobe_view", LobeView(
+            meshcat, layout, bag.spill, X_WM, publish_period_s or 1 / 64))
+        builder.Connect(panel_state, lobes.GetInputPort("panel_state"))
+        builder.Connect(spill.GetOutputPort("state"), lobes.GetInputPort("spill_state"))
         # Look at the middle of the inflated bag from the front-left, slightly above.
         target = X_WM.translation() + 0.5 * layout.strap_length_m * X_WM.rotation().col(2)
         meshcat.SetCameraPose(target + np.array([0.9, -0.9, 0.45]), target)
@@ -280,6 +295,7 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
         "bag_face_tension_capped_s": _tension_capped_s(built, t, p),
         "bag_full_volume_m3": float(full),
         "bag_peak_volume_m3": float(np.max(v)),
+        "bag_peak_spill_volume_m3": float(channels["bag_spill_volume_m3"].max()),
         "bag_max_blocked_area_m2": float(channels["bag_blocked_area_m2"].max()),
         "bag_inflator_mass_kg": float(gas_state[I_MIN] - gas_state_0[I_MIN]),
         "bag_mass_balance_rel_error": float(model.mass_balance_error(gas_state_0, gas_state)),

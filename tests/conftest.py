@@ -76,3 +76,30 @@ def pytest_collection_modifyitems(config, items) -> None:
         shared = [name for name in SHARED_RUNS if name in item.fixturenames]
         if shared:
             item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{shared[0]}"))
+
+
+#: A soft ball (flesh-like 300 kPa, Ø 12 cm) for the free-deployment bag to press.
+SOFT_BALL_SDF = """<?xml version="1.0"?>
+<sdf version="1.9"><model name="ball"><link name="ball">
+  <collision name="ball"><geometry><sphere><radius>0.06</radius></sphere></geometry>
+    <drake:proximity_properties>
+      <drake:compliant_hydroelastic/><drake:hydroelastic_modulus>3e5</drake:hydroelastic_modulus>
+      <drake:mesh_resolution_hint>0.01</drake:mesh_resolution_hint>
+      <drake:mu_dynamic>0.5</drake:mu_dynamic><drake:mu_static>0.5</drake:mu_static>
+      <drake:hunt_crossley_dissipation>1.0</drake:hunt_crossley_dissipation>
+      <drake:relaxation_time>0.001</drake:relaxation_time>
+    </drake:proximity_properties></collision>
+</link></model></sdf>
+"""
+
+
+@pytest.fixture
+def soft_ball(tmp_path) -> str:
+    """A ``directives=`` override for scenarios/free_deployment.yaml: the wall and the soft
+    ball 8 cm in front of it, 4 cm beside and 3 cm above the bag's centre."""
+    sdf = tmp_path / "ball.sdf"
+    sdf.write_text(SOFT_BALL_SDF, encoding="utf-8")
+    model = "{add_model: {name: ball, file: 'file://" + str(sdf) + "'}}"
+    return ("directives=[{add_directives: {file: package://oopdrake/directives/"
+            "free_deployment.dmd.yaml}}, " + model + ", {add_weld: {parent: world, "
+            "child: ball::ball, X_PC: {translation: [0.14, 0.04, 0.93]}}}]")

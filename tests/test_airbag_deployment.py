@@ -22,8 +22,9 @@ def free():
 
 @pytest.fixture(scope="module")
 def blocked():
-    """The same bag deploying against a rigid plate 8 cm from the wall."""
-    return run_scenario(load_scenario(FREE, [PLATE % 0.08]))
+    """The same bag, as the plain column of panels (no side-wall spill), deploying against a
+    rigid plate 8 cm from the wall (the spread bag on a plate: tests/test_spill.py)."""
+    return run_scenario(load_scenario(FREE, [PLATE % 0.08, "airbag.spill=none"]))
 
 
 def test_free_deployment_matches_the_study_bag(free):
@@ -57,9 +58,14 @@ def test_free_deployment_is_physical(free):
     ch = free.channels
     assert (ch["bag_pressure_pa"] > 0.5 * 101_300).all()
     assert (ch["bag_temperature_k"] > 250).all()
-    # Straps hold the depth: no panel travels more than a few % past the strap.
+    # Straps hold the depth: no panel travels more than a few % past the strap, and at the
+    # end of the inflow every panel stands at it: the unobstructed face reaches its
+    # strap-limited shape, the column, and never spills sideways.
     travel = ch.filter(like="_travel_m")
     assert travel.to_numpy().max() < 0.18 * 1.05
+    full = ch["time_s"] >= 0.03
+    assert travel[full].to_numpy().min() > 0.95 * 0.18
+    assert (ch["bag_spill_volume_m3"] == 0.0).all()
     # The bag deflates through the fabric once the inflator is spent.
     assert ch["bag_pressure_pa"].iloc[-1] < 0.5 * (free.metrics["bag_peak_pressure_pa"] + 101_300)
 
@@ -107,26 +113,7 @@ def test_strap_stiffness_is_shared_over_the_panels():
             == pytest.approx(coarse.n_panels * panel_strap_stiffness_n_per_m(coarse, props)))
 
 
-# A soft ball 8 cm in front of the wall, 4 cm beside and 3 cm above the bag's centre.
-BALL = ("directives=[{add_directives: {file: package://oopdrake/directives/"
-        "free_deployment.dmd.yaml}}, {add_model: {name: ball, file: 'file://%s'}}, "
-        "{add_weld: {parent: world, child: ball::ball, X_PC: {translation: "
-        "[0.14, 0.04, 0.93]}}}]")
-SPHERE_SDF = """<?xml version="1.0"?>
-<sdf version="1.9"><model name="ball"><link name="ball">
-  <collision name="ball"><geometry><sphere><radius>0.06</radius></sphere></geometry>
-    <drake:proximity_properties>
-      <drake:compliant_hydroelastic/><drake:hydroelastic_modulus>3e5</drake:hydroelastic_modulus>
-      <drake:mesh_resolution_hint>0.01</drake:mesh_resolution_hint>
-      <drake:mu_dynamic>0.5</drake:mu_dynamic><drake:mu_static>0.5</drake:mu_static>
-      <drake:hunt_crossley_dissipation>1.0</drake:hunt_crossley_dissipation>
-      <drake:relaxation_time>0.001</drake:relaxation_time>
-    </drake:proximity_properties></collision>
-</link></model></sdf>
-"""
-
-
-def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(tmp_path):
+def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(soft_ball):
     """A membrane pushes along its face normal, plus friction: against a soft ball off the bag's
     centre (its round side across the panels, flesh-like 300 kPa) no panel pushes across the
     deployment axis beyond the friction cone. Rigid contact boxes failed this: sunk into the
@@ -136,9 +123,7 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(tmp_path):
     from oopdrake.bag.membrane import combined_friction
     from oopdrake.simulate import advance_folded_then_fired, build_diagram
 
-    sdf = tmp_path / "ball.sdf"
-    sdf.write_text(SPHERE_SDF, encoding="utf-8")
-    scenario = load_scenario(FREE, [BALL % sdf, "duration_s=0.03"])
+    scenario = load_scenario(FREE, [soft_ball, "duration_s=0.03"])
     built = build_diagram(scenario)
     plant, inspector = built.plant, built.scene_graph.model_inspector()
     panels = {body.index() for body in built.bag.panel_bodies(plant)}

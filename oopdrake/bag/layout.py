@@ -134,6 +134,22 @@ class BagLayout:
                     ll.append(self.panel_width_m)
         return np.array(ii, dtype=int), np.array(jj, dtype=int), np.array(ll)
 
+    def boundary_segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The footprint boundary as segments, one per boundary edge of each boundary panel
+        (a corner panel has two): panel index, edge length (m) and the outward unit normal
+        (n, 2) in the module x–y plane."""
+        panel, edge, normal = [], [], []
+        last_row, last_col = self.rows - 1, self.cols - 1
+        for c in range(self.cols):  # bottom (−y) and top (+y) edges
+            panel += [c, last_row * self.cols + c]
+            edge += [self.panel_width_m] * 2
+            normal += [(0.0, -1.0), (0.0, 1.0)]
+        for r in range(self.rows):  # left (−x) and right (+x) edges
+            panel += [r * self.cols, r * self.cols + last_col]
+            edge += [self.panel_height_m] * 2
+            normal += [(-1.0, 0.0), (1.0, 0.0)]
+        return np.array(panel, dtype=int), np.array(edge), np.array(normal)
+
     def neighbour_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Index pairs (i, j) of adjacent panels and their shared edge length, m."""
         _, ii, jj, ll = self._edges

@@ -3,9 +3,14 @@
 ``add_bag`` puts the panels of a :class:`BagLayout` into a plant under a module frame that a
 scenario welds to a wall or a seat back. Two small LeafSystems close the loop with the gas:
 
-* :class:`BagGeometry`  panel state (+ contact results) → volume, dV/dt, leaking fabric area
-* :class:`MembraneLoad` gauge pressure and panel state → ExternallyAppliedSpatialForce per panel
-  (pressure × panel area, plus the elastic strap that limits each panel's travel)
+* :class:`BagGeometry`  panel state, side-wall lobes (+ contact results) → volume, dV/dt,
+  leaking fabric area, the contact patch on each panel
+* :class:`MembraneLoad` gauge pressure, panel state and lobes → ExternallyAppliedSpatialForce
+  per panel (pressure × panel area, the lobes' pressure on the edge panels, the face tension and
+  the elastic strap that limits each panel's travel)
+
+A third, :class:`oopdrake.bag.spill.SideWallSpill`, holds the lobes a blocked bag spreads
+into sideways (``oopdrake.bag.spill``).
 
 Every number with its source or reason is listed in ``models/README.md`` (section "Airbag").
 """
@@ -48,6 +53,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
+from oopdrake.bag.spill import SpillGeometry
 from oopdrake.errors import UserError
 
 
@@ -72,6 +78,9 @@ class MembraneProperties:
     #: T = Δp·R of the Laplace law, which pulls neighbouring panels towards a common depth.
     #: 0 disables the coupling.
     face_tension_radius_m: float = DEFAULT_FACE_TENSION_RADIUS_M
+    #: Whether a blocked face spreads its slack side walls sideways (``oopdrake.bag.spill``);
+    #: False keeps the plain column of panels.
+    side_wall_spill: bool = True
 
     def __post_init__(self) -> None:
         """Physical sanity of a directly built membrane (the scenario's ranges are checked on
@@ -146,6 +155,7 @@ class BagHandles:
     joints: list[PrismaticJoint]
     panel_mass_kg: float
     geometry_ids: list
+    spill: SpillGeometry
 
     def panel_bodies(self, plant: MultibodyPlant) -> list:
         """The panel bodies, in layout order."""
@@ -229,16 +239,22 @@ def add_bag(
     if mount_ids:
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(ids),
                                                                   GeometrySet(mount_ids)))
-    return BagHandles(layout, membrane, instance, module, joints, m, ids)
+    spill = SpillGeometry.of(layout, membrane.areal_density_kg_per_m2,
+                             enabled=membrane.side_wall_spill)
+    return BagHandles(layout, membrane, instance, module, joints, m, ids, spill)
 
 
 class BagGeometry(LeafSystem):
-    """Panel state (q, v) → bag volume, dV/dt and the fabric area that can leak.
+    """Panel state (q, v) and side-wall lobes → bag volume, dV/dt, the fabric that can leak.
 
-    Inputs: ``panel_state`` (2n: travels m, velocities m/s), optional ``contact_results``.
-    Outputs: ``volume_m3``, ``dvdt_m3_per_s``, ``leak_area_m2``, and ``log`` =
-    [V, dV/dt, fabric area, blocked area, mean travel, max travel, unfolded fraction] — a
-    panel is unfolded once it has reached 95 % of its strap length or touches something.
+    Inputs: ``panel_state`` (2n: travels m, velocities m/s), ``spill_state`` (the lobes of
+    :class:`oopdrake.bag.spill.SideWallSpill`), optional ``contact_results``.
+    Outputs: ``volume_m3`` and ``dvdt_m3_per_s`` (panel columns plus lobes),
+    ``leak_area_m2``, ``blocked_per_panel_m2`` (n), and ``log`` =
+    [V, dV/dt, fabric area, blocked area, mean travel, max travel, unfolded fraction,
+    lobe volume, lobe area] — a panel is unfolded once it has reached 95 % of its strap
+    length or touches something. The lobes lie between the mount and an obstacle: they
+    leak nothing.
     Contact blocks fabric: a panel face touching something leaks only outside the contact
     patch (blocked area = contact patch area, at most the panel face; a point contact, rigid
     panel on a rigid obstacle, blocks the whole face).
@@ -246,21 +262,24 @@ class BagGeometry(LeafSystem):
 
     LOG_CHANNELS = ("bag_volume_m3", "bag_dvdt_m3_per_s", "bag_fabric_area_m2",
                     "bag_blocked_area_m2", "bag_mean_travel_m", "bag_max_travel_m",
-                    "bag_unfolded_fraction")
+                    "bag_unfolded_fraction", "bag_spill_volume_m3", "bag_spill_area_m2")
     #: A panel is unfolded once it reaches this fraction of its strap length, or touches.
     UNFOLDED_TRAVEL_FRACTION = 0.95
 
     def __init__(self, handles: BagHandles) -> None:
         super().__init__()
         self._layout = handles.layout
+        self._spill = handles.spill
         n = handles.layout.n_panels
         self._n = n
         self._panel_of_geometry = {gid: i for i, gid in enumerate(handles.geometry_ids)}
         self._panel_of_body = {j.child_body().index(): i for i, j in enumerate(handles.joints)}
         self._state = self.DeclareVectorInputPort("panel_state", 2 * n)
+        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * handles.spill.n)
         self._contact = self.DeclareAbstractInputPort("contact_results",
                                                       AbstractValue.Make(_empty_contacts()))
-        state = {self.input_port_ticket(self._state.get_index())}
+        state = {self.input_port_ticket(self._state.get_index()),
+                 self.input_port_ticket(self._lobes.get_index())}
         contact = {self.input_port_ticket(self._contact.get_index())}
         both = state | contact
         self._blocked_cache = self.DeclareCacheEntry(
@@ -274,6 +293,10 @@ class BagGeometry(LeafSystem):
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("leak_area_m2", 1, self._calc_leak,
                                      prerequisites_of_calc=both)
+        self.DeclareVectorOutputPort(
+            "blocked_per_panel_m2", n,
+            lambda context, output: output.SetFromVector(self._blocked_per_panel_m2(context)),
+            prerequisites_of_calc=contact)
         self.DeclareVectorOutputPort("log", len(self.LOG_CHANNELS), self._calc_log,
                                      prerequisites_of_calc=both)
 
@@ -309,13 +332,23 @@ class BagGeometry(LeafSystem):
         blocked = self._blocked_per_panel_m2(context)
         return float(np.minimum(blocked, self._layout.panel_area_m2).sum())
 
-    def _calc_volume(self, context: Context, output) -> None:
+    def _volume_m3(self, context: Context) -> float:
+        """Panel columns plus lobes, m³."""
         q = self._state.Eval(context)[: self._n]
-        output.SetAtIndex(0, self._layout.volume_m3(q))
+        return self._layout.volume_m3(q) + self._spill.volume_m3(self._lobes.Eval(context), q)
+
+    def _dvdt_m3_per_s(self, context: Context) -> float:
+        """Rate of the panel columns plus lobes, m³/s."""
+        x = self._state.Eval(context)
+        q, v = x[: self._n], x[self._n:]
+        return (self._layout.dvdt_m3_per_s(v)
+                + self._spill.dvdt_m3_per_s(self._lobes.Eval(context), q, v))
+
+    def _calc_volume(self, context: Context, output) -> None:
+        output.SetAtIndex(0, self._volume_m3(context))
 
     def _calc_dvdt(self, context: Context, output) -> None:
-        v = self._state.Eval(context)[self._n:]
-        output.SetAtIndex(0, self._layout.dvdt_m3_per_s(v))
+        output.SetAtIndex(0, self._dvdt_m3_per_s(context))
 
     def _calc_leak(self, context: Context, output) -> None:
         q = self._state.Eval(context)[: self._n]
@@ -323,15 +356,16 @@ class BagGeometry(LeafSystem):
         output.SetAtIndex(0, max(area, 0.0))
 
     def _calc_log(self, context: Context, output) -> None:
-        x = self._state.Eval(context)
-        q, v = x[: self._n], x[self._n:]
+        q = self._state.Eval(context)[: self._n]
         per_panel = self._blocked_per_panel_m2(context)
         unfolded = (q >= self.UNFOLDED_TRAVEL_FRACTION * self._layout.strap_length_m) | (
             per_panel > 0.0)
+        lobes = self._lobes.Eval(context)
         output.SetFromVector([
-            self._layout.volume_m3(q), self._layout.dvdt_m3_per_s(v),
+            self._volume_m3(context), self._dvdt_m3_per_s(context),
             self._layout.fabric_area_m2(q), self._blocked_area_m2(context),
             float(np.mean(q)), float(np.max(q)), float(np.mean(unfolded)),
+            self._spill.volume_m3(lobes, q), self._spill.contact_area_m2(lobes, q),
         ])
 
 
@@ -402,12 +436,15 @@ def stable_face_tension_n_per_m(layout: BagLayout, membrane: MembraneProperties,
 class MembraneLoad(LeafSystem):
     """Gauge pressure and panel state → spatial force on every panel along the deployment axis.
 
-    Force on panel i (N, along module +z): (p − p_amb)·A_panel + strap_i + tension_i, where the
+    Force on panel i (N, along module +z): (p − p_amb)·(A_panel + ∂V_lobes/∂q_i) + strap_i +
+    tension_i, where the lobes are the side walls a blocked face spreads
+    (:meth:`oopdrake.bag.spill.SpillGeometry.volume_gradient_m2`), the
     strap is a one-sided spring-damper, −k·(q − L) − c·v while q > L, never pushing (k: the
     bag's straps' EA / L shared over the panels, :func:`panel_strap_stiffness_n_per_m`), and
     the tension is the face's pull towards its neighbours (:func:`face_tension_forces_n`) with
     T = (p − p_amb)·R, at most :func:`stable_face_tension_n_per_m` of the plant's step.
-    Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n). Output: ``spatial_forces``.
+    Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``spill_state``. Output:
+    ``spatial_forces``.
     The module frame must not move (welded to the world directly or through welds).
     """
 
@@ -424,6 +461,7 @@ class MembraneLoad(LeafSystem):
         self._axis = np.array(deployment_axis_W, dtype=float)  # copy: may view a temporary
         self._radius = membrane.face_tension_radius_m
         self._coupling = FaceCoupling.of(layout)
+        self._spill = handles.spill
         self._max_tension = stable_face_tension_n_per_m(layout, membrane, plant.time_step())
         self._forces = []
         for body in handles.panel_bodies(plant):
@@ -433,6 +471,7 @@ class MembraneLoad(LeafSystem):
             self._forces.append(f)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
+        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * handles.spill.n)
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: AbstractValue.Make(list(self._forces)), self._calc)
         self._zero = np.zeros(3)
@@ -446,12 +485,17 @@ class MembraneLoad(LeafSystem):
         """The stability cap on the face tension at the plant's step, N/m."""
         return self._max_tension
 
-    def panel_forces_n(self, pressure_pa: float, q_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
-        """Axial force on each panel (N, + outward)."""
+    def panel_forces_n(self, pressure_pa: float, q_m: np.ndarray, v_mps: np.ndarray,
+                       lobes: np.ndarray | None = None) -> np.ndarray:
+        """Axial force on each panel (N, + outward); ``lobes`` is the spill state (none open
+        when omitted)."""
         stretch = q_m - self._strap
         strap = np.where(stretch > 0.0, -self._k * stretch - self._c * v_mps, 0.0)
         strap = np.minimum(strap, 0.0)
-        forces = (pressure_pa - self._p_amb) * self._area + strap
+        area = self._area
+        if lobes is not None:
+            area = area + self._spill.volume_gradient_m2(lobes, q_m)
+        forces = (pressure_pa - self._p_amb) * area + strap
         tension = min(float(self.face_tension_n_per_m(pressure_pa)), self._max_tension)
         if tension > 0.0:  # none without a radius, below ambient, or with no room in the step
             forces += face_tension_forces_n(self._coupling, q_m, tension)
@@ -460,7 +504,7 @@ class MembraneLoad(LeafSystem):
     def _calc(self, context: Context, output) -> None:
         x = self._state.Eval(context)
         forces = self.panel_forces_n(float(self._pressure.Eval(context)[0]),
-                                     x[: self._n], x[self._n:])
+                                     x[: self._n], x[self._n:], self._lobes.Eval(context))
         for f, fi in zip(self._forces, forces, strict=True):
             f.F_Bq_W = SpatialForce(self._zero, fi * self._axis)
         output.set_value(self._forces)

@@ -1,0 +1,176 @@
+"""Side-wall spill: a blocked bag spreads sideways, between its mount and the obstacle.
+
+The panel column (``oopdrake.bag.layout``) has side walls of fabric one strap length L high
+between the module's footprint edge and the face edge. Where the face edge is held at a depth
+q < L by an obstacle, L − q of that wall is slack, and the gas pushes it out sideways into a
+lobe lying flat on the mount behind and on the obstacle in front, closed by a round rim: a
+"stadium" q thick, its flat part f wide and its rim a half circle of diameter q. The fabric
+fixes the open lobe: 2·f + π·q/2 = L (out along the obstacle, round the rim, back along the
+mount), so per unit length of footprint edge an open lobe holds
+
+    g(q) = q·L/2 − π·q²/8          (q ≤ q* = 2L/π, where the flat part has run out),
+
+and g'(q) = f: the gas pushes the obstacle with Δp times the flat part, the lobe's contact.
+Past q* the wall is less than a half circle; g falls to 0 at q = L along a parabola with
+g'(q*) = 0 (an assumption in place of the circular segment, whose slope is unbounded at L).
+The strap length thus sets how far a blocked bag spreads round the occupant, and with it the
+volume and the pressure.
+
+One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, 1]:
+V = Σ l·φ·g(q). Its pressure loads are those of the volume it encloses (virtual work), so the
+gas energy balance holds: Δp·l·g(q) on φ, and Δp·l·φ·g'(q) on the edge panel's travel, which
+the edge panel's contact carries into the obstacle. The lobe's moving fabric is its side-wall
+strip, μ·l·L, swinging out over L/2. A free bag never spills: a lobe opens only where its edge
+panel touches something, and once open it stays a pressure-driven volume; the calibrated
+form, the 3.44 L column, holds until the bag meets an obstacle. Assumptions and their reasons
+are in ``models/README.md`` (section "Airbag: side-wall spill").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem
+
+from oopdrake.bag.layout import BagLayout
+
+
+def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
+    """Cross-section g(q) of an open lobe per unit edge length, m² / m (see module docstring)."""
+    big_l = strap_length_m
+    q_star = 2.0 * big_l / math.pi
+    q = np.clip(np.asarray(q_m, dtype=float), 0.0, big_l)
+    stadium = 0.5 * q * big_l - math.pi * q * q / 8.0
+    g_star = big_l * big_l / (2.0 * math.pi)
+    past = g_star * (1.0 - ((q - q_star) / (big_l - q_star)) ** 2)
+    return np.where(q <= q_star, stadium, past)
+
+
+def lobe_contact_width_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
+    """g'(q), m: the flat part of an open lobe below q* (its contact), negative past q*."""
+    big_l = strap_length_m
+    q_star = 2.0 * big_l / math.pi
+    q_raw = np.asarray(q_m, dtype=float)
+    q = np.clip(q_raw, 0.0, big_l)
+    stadium = 0.5 * big_l - 0.25 * math.pi * q
+    g_star = big_l * big_l / (2.0 * math.pi)
+    past = -2.0 * g_star * (q - q_star) / (big_l - q_star) ** 2
+    slope = np.where(q <= q_star, stadium, past)
+    return np.where((q_raw < 0.0) | (q_raw > big_l), 0.0, slope)
+
+
+@dataclass(frozen=True)
+class SpillGeometry:
+    """The lobes of a layout: edge panel, edge length and moving mass of each segment."""
+
+    #: Index of the boundary panel each segment belongs to.
+    panel: np.ndarray
+    #: Length l of the footprint edge the segment covers, m.
+    edge_m: np.ndarray
+    #: Moving fabric mass of each lobe, kg (its side-wall strip, areal density · l · L).
+    mass_kg: np.ndarray
+    #: Strap length L = the side walls' height, m.
+    strap_length_m: float
+    #: Number of panels of the layout (the length of a per-panel vector).
+    n_panels: int
+    #: Whether lobes may open at all (False keeps the plain column).
+    enabled: bool = True
+
+    @classmethod
+    def of(cls, layout: BagLayout, areal_density_kg_per_m2: float,
+           enabled: bool = True) -> SpillGeometry:
+        """The segments of a layout's footprint boundary."""
+        panel, edge, _ = layout.boundary_segments()
+        mass = areal_density_kg_per_m2 * edge * layout.strap_length_m
+        return cls(panel, edge, mass, layout.strap_length_m, layout.n_panels, enabled)
+
+    @property
+    def n(self) -> int:
+        """Number of segments."""
+        return len(self.panel)
+
+    def split(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state vector's opening φ (–) and its rate (1/s) per segment."""
+        return state[: self.n], state[self.n:]
+
+    def _g(self, q_m: np.ndarray) -> np.ndarray:
+        return lobe_area_m2_per_m(q_m[self.panel], self.strap_length_m)
+
+    def _dg(self, q_m: np.ndarray) -> np.ndarray:
+        return lobe_contact_width_m(q_m[self.panel], self.strap_length_m)
+
+    def volume_m3(self, state: np.ndarray, q_m: np.ndarray) -> float:
+        """Gas volume of all lobes, Σ l·φ·g(q), m³."""
+        phi, _ = self.split(state)
+        return float(np.sum(self.edge_m * phi * self._g(q_m)))
+
+    def mean_width_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
+        """Each lobe's cross-section over its thickness, φ·g(q)/q, m (0 where shut)."""
+        phi, _ = self.split(state)
+        q = q_m[self.panel]
+        return np.where(q > 0.0, phi * self._g(q_m) / np.maximum(q, 1e-9), 0.0)
+
+    def contact_area_m2(self, state: np.ndarray, q_m: np.ndarray) -> float:
+        """Flat parts of the lobes, Σ l·φ·f, m²: where they press the obstacle and the mount."""
+        phi, _ = self.split(state)
+        return float(np.sum(self.edge_m * phi * np.maximum(self._dg(q_m), 0.0)))
+
+    def dvdt_m3_per_s(self, state: np.ndarray, q_m: np.ndarray, v_mps: np.ndarray) -> float:
+        """Rate of the lobes' volume, m³/s: Σ l·(φ̇·g + φ·g'·q̇)."""
+        phi, rate = self.split(state)
+        return float(np.sum(self.edge_m * (rate * self._g(q_m)
+                                           + phi * self._dg(q_m) * v_mps[self.panel])))
+
+    def volume_gradient_m2(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
+        """∂V/∂q of the lobes for each panel's travel, m² (× gauge pressure = the load)."""
+        phi, _ = self.split(state)
+        out = np.zeros(self.n_panels)
+        np.add.at(out, self.panel, self.edge_m * phi * self._dg(q_m))
+        return out
+
+    def step(self, state: np.ndarray, q_m: np.ndarray, blocked_m2: np.ndarray,
+             gauge_pa: float, dt_s: float) -> np.ndarray:
+        """The state one period on (semi-implicit Euler, inelastic at shut and at open)."""
+        phi, rate = self.split(state)
+        gate = self.enabled & ((phi > 0.0) | (blocked_m2[self.panel] > 0.0))
+        # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
+        inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
+        drive = gauge_pa * self.edge_m * self._g(q_m)
+        rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
+        phi_next = phi + dt_s * rate
+        stopped = (phi_next >= 1.0) | (phi_next <= 0.0)
+        return np.concatenate([np.clip(phi_next, 0.0, 1.0), np.where(stopped, 0.0, rate)])
+
+
+class SideWallSpill(LeafSystem):
+    """The lobes' state, advanced once per plant step (see the module docstring).
+
+    Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``blocked_per_panel_m2`` (n,
+    contact patch area on each panel face). Output: ``state`` (2·segments: openings φ,
+    their rates 1/s) for :class:`oopdrake.bag.membrane.BagGeometry` and
+    :class:`oopdrake.bag.membrane.MembraneLoad`.
+    """
+
+    def __init__(self, geometry: SpillGeometry, ambient_pressure_pa: float,
+                 period_s: float) -> None:
+        super().__init__()
+        self.geometry = geometry
+        self._p_amb = ambient_pressure_pa
+        self._period = period_s
+        n_panels = geometry.n_panels
+        self._index = self.DeclareDiscreteState(BasicVector(np.zeros(2 * geometry.n)))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
+        self._panels = self.DeclareVectorInputPort("panel_state", 2 * n_panels)
+        self._blocked = self.DeclareVectorInputPort("blocked_per_panel_m2", n_panels)
+        self.DeclareStateOutputPort("state", self._index)
+
+    def _update(self, context: Context, discrete_state) -> EventStatus:
+        x = context.get_discrete_state(self._index).get_value()
+        q = self._panels.Eval(context)[: self.geometry.n_panels]
+        gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
+        x_next = self.geometry.step(x, q, self._blocked.Eval(context), gauge, self._period)
+        discrete_state.get_mutable_vector(self._index).SetFromVector(x_next)
+        return EventStatus.Succeeded()

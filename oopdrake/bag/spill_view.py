@@ -1,0 +1,74 @@
+"""Meshcat view of the side-wall lobes: one box per open lobe, in the live view and the replay.
+
+The lobes are gas volume, not bodies, so the scene graph does not draw them. Each is shown as a
+box on the mount beyond its footprint edge: as thick as its edge panel's depth q, as long as
+its edge, and as wide as its cross-section over q (φ·g(q)/q), so its volume is the lobe's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Box, Meshcat, Rgba
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import Context, EventStatus, LeafSystem
+
+from oopdrake.bag.layout import BagLayout
+from oopdrake.bag.spill import SpillGeometry
+
+LOBE_COLOR = Rgba(0.95, 0.85, 0.6, 0.9)
+PREFIX = "/lobes"
+
+
+def lobe_boxes(layout: BagLayout, spill: SpillGeometry, state: np.ndarray, q_m: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each lobe's box in the module frame: centre (n, 3) m, size (n, 3) m as (outward width,
+    edge length, depth), outward normal (n, 2); shut lobes have zero width."""
+    _, edge, normal = layout.boundary_segments()
+    centres = layout.panel_centres_m()[spill.panel]
+    half = 0.5 * np.array([layout.panel_width_m, layout.panel_height_m])
+    edge_mid = centres + normal * half  # midpoint of each segment's footprint edge
+    width = spill.mean_width_m(state, q_m)
+    depth = np.maximum(q_m[spill.panel], 0.0)
+    centre = np.column_stack([edge_mid + 0.5 * width[:, None] * normal, 0.5 * depth])
+    return centre, np.column_stack([width, edge, depth]), normal
+
+
+class LobeView(LeafSystem):
+    """Publishes the lobes' boxes to Meshcat every ``period_s`` (recorded when recording).
+
+    Inputs: ``panel_state`` (2n), ``spill_state``. ``X_WM``: the module frame in the world.
+    """
+
+    def __init__(self, meshcat: Meshcat, layout: BagLayout, spill: SpillGeometry,
+                 X_WM: RigidTransform, period_s: float) -> None:
+        super().__init__()
+        self._meshcat = meshcat
+        self._layout = layout
+        self._spill = spill
+        self._X_WM = X_WM
+        self._panels = self.DeclareVectorInputPort("panel_state", 2 * layout.n_panels)
+        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * spill.n)
+        for k in range(spill.n):
+            # The pose goes on the node, the size on its child (a node's pose would reset the
+            # scale of its own object).
+            meshcat.SetObject(f"{PREFIX}/{k}/box", Box(1.0, 1.0, 1.0), LOBE_COLOR)
+            meshcat.SetProperty(f"{PREFIX}/{k}", "visible", False)
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+
+    def _publish(self, context: Context) -> EventStatus:
+        q = self._panels.Eval(context)[: self._layout.n_panels]
+        centres, sizes, normals = lobe_boxes(self._layout, self._spill,
+                                             self._lobes.Eval(context), q)
+        t = context.get_time()
+        for k, (centre, size, (nx, ny)) in enumerate(zip(centres, sizes, normals, strict=True)):
+            path = f"{PREFIX}/{k}"
+            shown = bool(size[0] > 1e-4 and size[2] > 1e-4)
+            self._meshcat.SetProperty(path, "visible", shown, t)
+            if not shown:
+                continue
+            # Box axes: x outward, y along the edge, z the deployment axis.
+            R = RotationMatrix(np.array([[nx, -ny, 0.0], [ny, nx, 0.0], [0.0, 0.0, 1.0]]))
+            self._meshcat.SetTransform(path, self._X_WM @ RigidTransform(R, centre), t)
+            self._meshcat.SetProperty(f"{path}/box", "scale", [float(x) for x in size], t)
+        return EventStatus.Succeeded()

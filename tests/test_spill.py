@@ -1,0 +1,223 @@
+"""Side-wall spill (oopdrake.bag.spill): the lobes' fabric geometry, their loads as the pressure
+work of their volume, when they open, and a bag pressed on a plate and on a ball."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from oopdrake.bag.layout import BagLayout
+from oopdrake.bag.spill import SpillGeometry, lobe_area_m2_per_m, lobe_contact_width_m
+from oopdrake.gas.model import AMBIENT_PRESSURE_PA
+from oopdrake.scenario import load_scenario
+
+L = 0.18
+FREE = "scenarios/free_deployment.yaml"
+
+
+@pytest.mark.parametrize(("rows", "cols"), [(1, 1), (3, 4), (10, 13)])
+def test_boundary_segments_go_round_the_footprint_once(rows, cols):
+    layout = BagLayout(rows=rows, cols=cols)
+    panel, edge, normal = layout.boundary_segments()
+    assert edge.sum() == pytest.approx(2.0 * (layout.width_m + layout.height_m), rel=1e-12)
+    # Each outward normal points from its panel's centre past the footprint's edge.
+    centres = layout.panel_centres_m()[panel]
+    reach = np.abs(centres + 0.5 * normal * [layout.panel_width_m, layout.panel_height_m])
+    assert np.allclose(np.max(reach * np.abs(normal) / [layout.width_m / 2, layout.height_m / 2],
+                              axis=1), 1.0)
+    r, c = np.divmod(panel, cols)
+    assert np.all((r == 0) | (r == rows - 1) | (c == 0) | (c == cols - 1))
+    assert len(panel) == 2 * (rows + cols)
+
+
+def test_an_open_lobe_is_a_stadium_of_the_slack_side_wall():
+    """Flat part f out along the obstacle, a half circle of diameter q, f back along the mount:
+    2·f + π·q/2 = L, cross-section q·f + π·q²/8, and ∂g/∂q = f (the contact width)."""
+    q = np.linspace(0.0, 2.0 * L / math.pi, 50)
+    f = lobe_contact_width_m(q, L)
+    assert np.allclose(2.0 * f + 0.5 * math.pi * q, L, rtol=0, atol=1e-12)
+    assert np.allclose(lobe_area_m2_per_m(q, L), q * f + math.pi * q * q / 8.0, atol=1e-15)
+    # Past the half circle the lobe closes: g falls to 0 at q = L, smoothly from q* on.
+    q_all = np.linspace(0.0, 1.2 * L, 2001)
+    g = lobe_area_m2_per_m(q_all, L)
+    assert g.min() >= 0.0 and lobe_area_m2_per_m(np.array([L]), L)[0] == pytest.approx(0.0)
+    assert g.max() == pytest.approx(L * L / (2.0 * math.pi), rel=1e-6)
+    h = 1e-7
+    inside = (q_all > h) & (q_all < L - h)
+    numeric = (lobe_area_m2_per_m(q_all + h, L) - lobe_area_m2_per_m(q_all - h, L)) / (2 * h)
+    assert np.allclose(lobe_contact_width_m(q_all, L)[inside], numeric[inside], atol=1e-6)
+    assert np.all(lobe_contact_width_m(q_all[q_all > L], L) == 0.0)
+
+
+def _geometry_and_state(seed: int = 5) -> tuple[SpillGeometry, np.ndarray, np.ndarray,
+                                                np.ndarray]:
+    layout = BagLayout(rows=4, cols=5, strap_length_m=L)
+    geometry = SpillGeometry.of(layout, 0.25)
+    rng = np.random.default_rng(seed)
+    state = np.concatenate([rng.uniform(0.0, 1.0, geometry.n),
+                            rng.uniform(-50.0, 50.0, geometry.n)])
+    q = rng.uniform(0.0, L, layout.n_panels)
+    v = rng.uniform(-5.0, 5.0, layout.n_panels)
+    return geometry, state, q, v
+
+
+def test_lobe_loads_are_the_pressure_work_of_their_volume():
+    """Δp·∂V/∂q on each panel and dV/dt both match finite differences of the lobes' volume,
+    so the gas's p·dV work is the work the lobes do on the panels and on themselves."""
+    geometry, state, q, v = _geometry_and_state()
+    grad = geometry.volume_gradient_m2(state, q)
+    h = 1e-7
+    for i in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[i] = h
+        numeric = (geometry.volume_m3(state, q + dq) - geometry.volume_m3(state, q - dq)) / (2 * h)
+        assert grad[i] == pytest.approx(numeric, abs=1e-9)
+    assert np.count_nonzero(grad) > 0
+    dt = 1e-8
+    phi, rate = geometry.split(state)
+    ahead = np.concatenate([phi + dt * rate, rate])
+    behind = np.concatenate([phi - dt * rate, rate])
+    numeric = (geometry.volume_m3(ahead, q + dt * v) - geometry.volume_m3(behind, q - dt * v)) / (
+        2 * dt)
+    assert geometry.dvdt_m3_per_s(state, q, v) == pytest.approx(numeric, rel=1e-6)
+
+
+def test_a_lobe_opens_only_where_its_edge_panel_touches_and_stays_open():
+    layout = BagLayout(rows=4, cols=5, strap_length_m=L)
+    geometry = SpillGeometry.of(layout, 0.25)
+    q = np.full(layout.n_panels, 0.05)
+    state = np.zeros(2 * geometry.n)
+    free = np.zeros(layout.n_panels)
+    for _ in range(2000):  # 0.1 s at 60 kPa, nothing touched: the free bag keeps its column
+        state = geometry.step(state, q, free, 60e3, 5e-5)
+    assert not state.any()
+    touched = free.copy()
+    touched[0] = 1e-4  # the corner panel (two segments) presses something
+    for _ in range(100):  # 5 ms
+        state = geometry.step(state, q, touched, 60e3, 5e-5)
+    phi, _ = geometry.split(state)
+    assert np.array_equal(np.nonzero(phi)[0], np.nonzero(geometry.panel == 0)[0])
+    assert np.all(phi[geometry.panel == 0] == 1.0)
+    for _ in range(100):  # contact lost: the open lobe is still a pressurised volume
+        state = geometry.step(state, q, free, 60e3, 5e-5)
+    assert np.all(geometry.split(state)[0][geometry.panel == 0] == 1.0)
+    # The fabric draws an open lobe shut as its face edge reaches the strap length.
+    full = np.concatenate([np.ones(geometry.n), np.zeros(geometry.n)])
+    depths = [geometry.volume_m3(full, np.full(layout.n_panels, d))
+              for d in (2 * L / math.pi, 0.9 * L, L)]
+    assert depths[0] > depths[1] > depths[2] == 0.0
+
+
+def test_spill_off_leaves_the_lobes_shut():
+    layout = BagLayout(rows=2, cols=2, strap_length_m=L)
+    geometry = SpillGeometry.of(layout, 0.25, enabled=False)
+    state = geometry.step(np.zeros(2 * geometry.n), np.full(4, 0.05), np.ones(4), 60e3, 5e-5)
+    assert not state.any()
+
+
+def test_the_replay_draws_each_open_lobe_as_a_box_of_its_volume_outside_the_footprint():
+    from oopdrake.bag.spill_view import lobe_boxes
+
+    geometry, state, q, _ = _geometry_and_state()
+    layout = BagLayout(rows=4, cols=5, strap_length_m=L)
+    centre, size, normal = lobe_boxes(layout, geometry, state, q)
+    assert np.prod(size, axis=1).sum() == pytest.approx(geometry.volume_m3(state, q), rel=1e-9)
+    # Inner face on the footprint's edge, the box beyond it, its base on the mount.
+    half = np.array([layout.width_m, layout.height_m]) / 2
+    inner = np.abs(((centre[:, :2] - 0.5 * size[:, :1] * normal) * normal).sum(axis=1))
+    assert np.allclose(inner, (np.abs(normal) * half).sum(axis=1))
+    assert np.allclose(centre[:, 2] - 0.5 * size[:, 2], 0.0)
+
+
+# A rigid 0.4 m plate facing the wall's bag at 8 cm (as tests/test_airbag_deployment.py).
+PLATE = ("directives=[{add_directives: {file: package://oopdrake/directives/"
+         "free_deployment.dmd.yaml}}, {add_model: {name: plate, file: "
+         "package://oopdrake/sdf/rigid_plate.sdf}}, {add_weld: {parent: world, "
+         "child: plate::plate, X_PC: {translation: [0.08, 0, 0.9]}}}]")
+
+
+def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
+    """Run the free-deployment bag against an obstacle body, sampling each step: gauge
+    pressure, the panels' axial force on the obstacle, its contact area and the panels
+    touching it, and the lobes' contact area."""
+    from pydrake.systems.analysis import Simulator
+
+    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+
+    scenario = load_scenario(FREE, overrides)
+    built = build_diagram(scenario)
+    plant = built.plant
+    inspector = built.scene_graph.model_inspector()
+    panels = {body.index() for body in built.bag.panel_bodies(plant)}
+    target = plant.GetBodyByName(obstacle).index()
+    simulator = Simulator(built.diagram)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(root)
+    gas, geometry = built.gas, built.diagram.GetSubsystemByName("bag_geometry")
+    log: dict[str, list] = {k: [] for k in ("gauge_pa", "force_n", "area_m2", "touching",
+                                            "lobe_area_m2")}
+    axis = np.array([1.0, 0.0, 0.0])  # the wall's bag deploys along world +x
+
+    def body(geometry_id):
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).index()
+
+    def monitor(context):
+        results = plant.get_contact_results_output_port().Eval(plant_context)
+        force, area, touching = 0.0, 0.0, set()
+        for k in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(k)
+            s = info.contact_surface()
+            a, b = body(s.id_M()), body(s.id_N())
+            if target in (a, b) and (a in panels or b in panels):
+                sign = 1.0 if b == target else -1.0  # F_Ac_W acts on M's body
+                force -= sign * (info.F_Ac_W().translational() @ axis)
+                area += s.total_area()
+                touching.add(a if a in panels else b)
+        for k in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(k)
+            a, b = info.bodyA_index(), info.bodyB_index()
+            if target in (a, b) and (a in panels or b in panels):
+                f = info.contact_force() @ axis  # on body B
+                force += f if b == target else -f
+                touching.add(a if a in panels else b)
+        gas_context = gas.GetMyContextFromRoot(context)
+        pressure = gas.GetOutputPort("pressure_pa").Eval(gas_context)[0]
+        log["gauge_pa"].append(pressure - AMBIENT_PRESSURE_PA)
+        log["force_n"].append(force)
+        log["area_m2"].append(area)
+        log["touching"].append(len(touching))
+        geometry_log = geometry.GetOutputPort("log").Eval(geometry.GetMyContextFromRoot(context))
+        log["lobe_area_m2"].append(geometry_log[-1])
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, plant, built.bag, scenario.airbag.fire_time_s,
+                              scenario.duration_s)
+    return {k: np.array(v) for k, v in log.items()}
+
+
+def test_a_face_on_a_flat_plate_pushes_it_with_pressure_times_contact_area():
+    """Every panel lies on the plate, straps slack, the face level (no net tension): the
+    contact force Drake computes on the plate is Δp × (face + the lobes' flat parts). The
+    lobes carry a third of it: a bag blocked short of its straps spreads sideways."""
+    run = _monitored([PLATE, "duration_s=0.04"], "plate")
+    face = 0.16 * 0.1194  # footprint, m²
+    on_plate = run["touching"] == 130
+    assert on_plate.sum() > 100
+    peak = int(np.argmax(np.where(on_plate, run["gauge_pa"], 0.0)))
+    expected = run["gauge_pa"][peak] * (face + run["lobe_area_m2"][peak])
+    assert run["force_n"][peak] == pytest.approx(expected, rel=0.03)
+    assert run["lobe_area_m2"][peak] > 0.5 * face
+
+
+def test_a_face_on_a_ball_wraps_it_more_as_the_pressure_rises(soft_ball):
+    """The face tension lets the panels round the ball follow its surface: with the weak
+    inflator (A = 1.4, ~4 kPa) fewer panels reach the ball and the patch is smaller than with
+    the nominal one (A = 5.2, ~54 kPa), which presses the panels deeper into its flesh."""
+    low, high = (_monitored([soft_ball, "duration_s=0.03", f"airbag.mass_flow_scale={a}"],
+                            "ball") for a in (1.4, 5.2))
+    assert high["gauge_pa"].max() > 5.0 * low["gauge_pa"].max()
+    assert high["area_m2"].max() > 1.5 * low["area_m2"].max()
+    assert high["touching"].max() > low["touching"].max()
