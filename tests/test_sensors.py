@@ -209,10 +209,13 @@ def test_sid2s_without_arm_inside_its_572_corridors(corridor) -> None:
         assert low <= r.other_peak_deflections_m[channel] <= high, channel
 
 
-@pytest.mark.parametrize("name", ["sid2s", "human_50m"])
-def test_lateral_pendulum_response_is_physical(name: str) -> None:
-    """No sourced corridor (see models/README.md): physical-plausibility checks only."""
-    r = run_thorax_pendulum(name, time_step_s=4e-4, duration_s=0.035)
+@pytest.mark.parametrize(("name", "duration_s"), [("sid2s", 0.035), ("human_50m", 0.06)])
+def test_lateral_pendulum_response_is_physical(name: str, duration_s: float) -> None:
+    """No sourced corridor (see models/README.md): physical-plausibility checks only. Each
+    window holds the loop's unloading: the 50th male's softer ribs are still at their peak
+    deflection at 35 ms (a loop without its unloading branch reads 1.0), the SID-IIs probe
+    has left the ribs well before."""
+    r = run_thorax_pendulum(name, time_step_s=4e-4, duration_s=duration_s)
     spec = dummies.get(name)
     print(f"{name}: peak probe force {r.peak_force_n:.0f} N, peak {r.corridor.channel} "
           f"deflection {1e3 * r.peak_deflection_m:.1f} mm, hysteresis {r.hysteresis:.2f}")
