@@ -8,7 +8,8 @@ default) and 2.5e-5 s, and at the default step with 3 × 4, 6 × 8, 10 × 13 (th
 every reported metric against the finest step and against the finest grid, and for metrics
 with an IARV the change in percentage points of the IARV. Tolerances of issue 7: default
 settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
-forces and VC, within 10 % for HIC. ``--set`` applies a scenario override to every variant
+forces and VC, within 10 % for HIC; the bag's peak pressure and the side-wall spill's peak
+volume within 5 %. ``--set`` applies a scenario override to every variant
 (e.g. the face tension ``airbag.face_tension_radius_m=0.03``).
 """
 
@@ -34,6 +35,9 @@ TOLERANCES = {
     "upper_neck_compression_n": 0.05, "lower_neck_tension_n": 0.05,
     "lower_neck_compression_n": 0.05, "vc_mps": 0.05, "hic15": 0.10, "hic36": 0.10,
     "bag_peak_pressure_pa": 0.05,
+    # The side-wall spill's own resolution: one lobe per boundary panel edge, so its volume
+    # converges with the grid (and with the step, which advances the lobes).
+    "bag_peak_spill_volume_m3": 0.05,
 }
 
 
@@ -50,14 +54,16 @@ PANEL_GRID_NOTE = (
     "× 8, 10 × 13, 14 × 18). With plates `tools/contact_forces.py` finds no force beyond "
     "the friction cone and none after venting, and the runs are 2.5–5 times faster.\n\n"
     "The panel-grid error is first order on coarse grids: a panel is either blocked or "
-    "free, so the occupant's outline on the bag face is resolved to one panel. The study's "
-    "3 × 4 grid (one panel per strap) is up to 27 % off (the 3yo's HIC, the SID-IIs' "
-    "lower-neck tension); 6 × 8 up to 13 % (VC). At the default 10 × 13 every metric is "
-    "within 4.7 % of 20 × 26 (the 3yo's VC; its neck tensions 2.4–2.7 %, the 6yo 1.3 %, the "
-    "SID-IIs 2.7 %): the 3yo's neck tensions, 6.4 / 7.1 % off before the children's chests "
-    "met their Part 572 force corridor (a stiffer jacket and a viscoelastic sternum, "
-    "models/README.md), now converge with the rest. The neck tensions also depend on the "
-    "flesh modulus, an assumption (earlier 6yo trial: upper neck 79, 123, 155 N with all the "
+    "free, so the occupant's outline on the bag face is resolved to one panel. Since the "
+    "side-wall spill (issue 16) the outline also decides which lobes open (a lobe opens where "
+    "its edge panel touches something), and the SID-IIs fails the grid tolerance: at 10 × 13 "
+    "every one of her 46 boundary segments opens (2.84 L of lobes), at 14 × 18 the inboard "
+    "edge opens over 9.8 of its 16 cm and the door edge over 14.2 (20 × 26: 2.29 L), so her "
+    "peak rib deflection is 24.8 % under the 20 × 26 value (11.2 points of the IARV) and her "
+    "deflection rate 28.8 %; 14 × 18 is within 11 %. The 3yo passes but for its neck "
+    "tensions (6.4 / 7.8 %, 1.0 IARV point) and VC (5.5 %); the 6yo passes. Before the spill "
+    "every metric was within 4.7 % at 10 × 13. The neck tensions also depend on the flesh "
+    "modulus, an assumption (earlier 6yo trial: upper neck 79, 123, 155 N with all the "
     "dummy's moduli ×1, ×2, ×4).\n\n"
     "The default step is 5e-5 s. At 1e-4 s the nominal runs are within 3.8 % of 2.5e-5 s "
     "but the SID-IIs' neck tensions (lower 8.1 %, upper 5.2 %), and the face tension of"

@@ -66,7 +66,8 @@ def sid2s_section(runs: pd.DataFrame, study: pd.DataFrame) -> list[str]:
     study = study.set_index("label")
     lines = ["## SID-IIs (TWG 3.3.3.6) against the study's Table 5", "",
              "| run | A | B (m) | C | peak rib, ours (mm) | study (mm) | rate, ours (m/s) | "
-             "study (m/s) |", "|---|---|---|---|---|---|---|---|"]
+             "study (m/s) | peak gauge (kPa) | peak volume (L) | of it lobes (L) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, s in study.iterrows():
         o = ours.loc[label] if label in ours.index else None
 
@@ -77,7 +78,10 @@ def sid2s_section(runs: pd.DataFrame, study: pd.DataFrame) -> list[str]:
             f"| {label} | {s['A']:g} | {s['B'] / 100:g} | {s['C']:g} | "
             f"{_fmt(get('peak_rib_deflection_mm'))} | {s['peak_rib_mm']:.1f} | "
             f"{_fmt(get('thorax_deflection_rate_mps'), 2)} | "
-            f"{s['thorax_deflection_rate_mps']:.2f} |")
+            f"{s['thorax_deflection_rate_mps']:.2f} | "
+            f"{_fmt((get('bag_peak_pressure_pa') - AMBIENT_PRESSURE_PA) / 1e3)} | "
+            f"{_fmt(1e3 * get('bag_peak_volume_m3'), 2)} | "
+            f"{_fmt(1e3 * get('bag_peak_spill_volume_m3'), 2)} |")
     lines += ["", "Main effects (mean at the high level − mean at the low level):", "",
               "| response | A ours | A study | B ours | B study | C ours | C study | "
               "same sign |", "|---|---|---|---|---|---|---|---|"]
@@ -157,36 +161,44 @@ def heidelberg_section(linearity_csv: Path) -> list[str]:
         lines.append(f"| {row['factor']} | {row['level']:g} | {c:.2f} | "
                      f"{100 * (c / c_ref - 1):+.1f} % | {vc:.3f} | "
                      f"{100 * (vc / vc_ref - 1):+.1f} % |")
-    strap = [at_peak_deflection(linearity_csv.with_name("linearity_runs") / f"B_{level:.6g}")
+    strap = [at_peak_load(linearity_csv.with_name("linearity_runs") / f"B_{level:.6g}")
              for level in table.loc[table["factor"] == "B", "level"]]
     strap = [row for row in strap if row is not None]
     if strap:
-        lines += ["", "The bag at the moment of the peak rib deflection, strap length varied "
-                  "(from each run's channels):", "",
-                  "| strap (m) | time after firing (ms) | gauge pressure (kPa) | volume (L) | "
-                  "face on the body | farthest panel (m) |", "|---|---|---|---|---|---|"]
-        lines += [f"| {r['strap_m']:g} | {r['time_ms']:.1f} | {r['gauge_kpa']:.1f} | "
-                  f"{r['volume_l']:.3f} | {100 * r['blocked']:.0f} % | {r['travel_m']:.3f} |"
-                  for r in strap]
+        lines += ["", "The bag at the moment of its largest push on the occupant (the sum of "
+                  "`bag_load_<region>_n`), strap length varied (from each run's channels):", "",
+                  "| strap (m) | time after firing (ms) | push (N) | gauge pressure (kPa) | "
+                  "volume (L) | of it lobes (L) | face on the body (cm²) | lobes' contact "
+                  "(cm²) | Δp × contact (N) | peak rib deflection (mm) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['strap_m']:g} | {r['time_ms']:.1f} | {r['push_n']:.0f} | "
+                  f"{r['gauge_kpa']:.1f} | {r['volume_l']:.3f} | {r['spill_l']:.3f} | "
+                  f"{1e4 * r['blocked_m2']:.0f} | {1e4 * r['lobe_m2']:.0f} | "
+                  f"{1e3 * r['gauge_kpa'] * (r['blocked_m2'] + r['lobe_m2']):.0f} | "
+                  f"{1e3 * r['rib_m']:.1f} |" for r in strap]
     return lines
 
 
-def at_peak_deflection(folder: Path) -> dict[str, float] | None:
-    """Bag state at the peak rib deflection of one run folder (None without its files)."""
+def at_peak_load(folder: Path) -> dict[str, float] | None:
+    """Bag state at the bag's largest push on the occupant in one run folder (None without
+    its files), and the run's peak rib deflection."""
     summary, channels = folder / "summary.json", folder / "channels.parquet"
     if not (summary.is_file() and channels.is_file()):
         return None
     parameters = json.loads(summary.read_text())["parameters"]["airbag"]
     ch = pd.read_parquet(channels)
     ribs = [c for c in ch.columns if c.endswith("_deflection_m") and "rib" in c]
-    k = int(ch[ribs].max(axis=1).to_numpy().argmax())
-    footprint = parameters["footprint_width_m"] * parameters["footprint_height_m"]
+    push = ch[[f"bag_load_{r}_n" for r in REGIONS]].sum(axis=1).to_numpy()
+    k = int(push.argmax())
     return {"strap_m": parameters["strap_length_m"],
             "time_ms": 1e3 * (ch["time_s"].iloc[k] - parameters["fire_time_s"]),
             "gauge_kpa": (ch["bag_pressure_pa"].iloc[k] - AMBIENT_PRESSURE_PA) / 1e3,
             "volume_l": 1e3 * ch["bag_volume_m3"].iloc[k],
-            "blocked": ch["bag_blocked_area_m2"].iloc[k] / footprint,
-            "travel_m": float(ch["bag_max_travel_m"].iloc[k])}
+            "spill_l": 1e3 * ch["bag_spill_volume_m3"].iloc[k],
+            "blocked_m2": ch["bag_blocked_area_m2"].iloc[k],
+            "lobe_m2": ch["bag_spill_area_m2"].iloc[k],
+            "push_n": float(push[k]),
+            "rib_m": float(ch[ribs].max().max())}
 
 
 def main() -> None:
