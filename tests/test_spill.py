@@ -9,12 +9,15 @@ import numpy as np
 import pytest
 
 from oopdrake.bag.layout import BagLayout
+from oopdrake.bag.membrane import BagGeometry
 from oopdrake.bag.spill import SpillGeometry, lobe_area_m2_per_m, lobe_contact_width_m
 from oopdrake.gas.model import AMBIENT_PRESSURE_PA
 from oopdrake.scenario import load_scenario
 
 L = 0.18
 FREE = "scenarios/free_deployment.yaml"
+#: Index of the lobes' contact area in BagGeometry's log.
+LOBE_AREA = BagGeometry.LOG_CHANNELS.index("bag_spill_area_m2")
 
 
 @pytest.mark.parametrize(("rows", "cols"), [(1, 1), (3, 4), (10, 13)])
@@ -118,11 +121,11 @@ def test_spill_off_leaves_the_lobes_shut():
 
 
 def test_the_replay_draws_each_open_lobe_as_a_box_of_its_volume_outside_the_footprint():
-    from oopdrake.bag.spill_view import lobe_boxes
+    from oopdrake.bag.spill_view import lobe_boxes, segment_edges
 
     geometry, state, q, _ = _geometry_and_state()
     layout = BagLayout(rows=4, cols=5, strap_length_m=L)
-    centre, size, normal = lobe_boxes(layout, geometry, state, q)
+    centre, size, normal = lobe_boxes(segment_edges(layout), geometry, state, q)
     assert np.prod(size, axis=1).sum() == pytest.approx(geometry.volume_m3(state, q), rel=1e-9)
     # Inner face on the footprint's edge, the box beyond it, its base on the mount.
     half = np.array([layout.width_m, layout.height_m]) / 2
@@ -189,7 +192,7 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
         log["area_m2"].append(area)
         log["touching"].append(len(touching))
         geometry_log = geometry.GetOutputPort("log").Eval(geometry.GetMyContextFromRoot(context))
-        log["lobe_area_m2"].append(geometry_log[-1])
+        log["lobe_area_m2"].append(geometry_log[LOBE_AREA])
 
     simulator.set_monitor(monitor)
     simulator.Initialize()

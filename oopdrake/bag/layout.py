@@ -110,12 +110,9 @@ class BagLayout:
 
     def _boundary_edge_length_m(self) -> np.ndarray:
         """Length of each panel's edges that lie on the footprint boundary."""
+        panel, edge, _ = self.boundary_segments()
         lengths = np.zeros(self.n_panels)
-        for r in range(self.rows):
-            for c in range(self.cols):
-                i = r * self.cols + c
-                lengths[i] += self.panel_height_m * ((c == 0) + (c == self.cols - 1))
-                lengths[i] += self.panel_width_m * ((r == 0) + (r == self.rows - 1))
+        np.add.at(lengths, panel, edge)
         return lengths
 
     def _neighbour_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

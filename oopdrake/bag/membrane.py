@@ -332,10 +332,11 @@ class BagGeometry(LeafSystem):
         blocked = self._blocked_per_panel_m2(context)
         return float(np.minimum(blocked, self._layout.panel_area_m2).sum())
 
-    def _volume_m3(self, context: Context) -> float:
-        """Panel columns plus lobes, m³."""
+    def _volumes_m3(self, context: Context) -> tuple[float, float]:
+        """Panel columns plus lobes, and the lobes alone, m³."""
         q = self._state.Eval(context)[: self._n]
-        return self._layout.volume_m3(q) + self._spill.volume_m3(self._lobes.Eval(context), q)
+        lobes = self._spill.volume_m3(self._lobes.Eval(context), q)
+        return self._layout.volume_m3(q) + lobes, lobes
 
     def _dvdt_m3_per_s(self, context: Context) -> float:
         """Rate of the panel columns plus lobes, m³/s."""
@@ -345,7 +346,7 @@ class BagGeometry(LeafSystem):
                 + self._spill.dvdt_m3_per_s(self._lobes.Eval(context), q, v))
 
     def _calc_volume(self, context: Context, output) -> None:
-        output.SetAtIndex(0, self._volume_m3(context))
+        output.SetAtIndex(0, self._volumes_m3(context)[0])
 
     def _calc_dvdt(self, context: Context, output) -> None:
         output.SetAtIndex(0, self._dvdt_m3_per_s(context))
@@ -360,12 +361,12 @@ class BagGeometry(LeafSystem):
         per_panel = self._blocked_per_panel_m2(context)
         unfolded = (q >= self.UNFOLDED_TRAVEL_FRACTION * self._layout.strap_length_m) | (
             per_panel > 0.0)
-        lobes = self._lobes.Eval(context)
+        volume, lobe_volume = self._volumes_m3(context)
         output.SetFromVector([
-            self._volume_m3(context), self._dvdt_m3_per_s(context),
+            volume, self._dvdt_m3_per_s(context),
             self._layout.fabric_area_m2(q), self._blocked_area_m2(context),
             float(np.mean(q)), float(np.max(q)), float(np.mean(unfolded)),
-            self._spill.volume_m3(lobes, q), self._spill.contact_area_m2(lobes, q),
+            lobe_volume, self._spill.contact_area_m2(self._lobes.Eval(context), q),
         ])
 
 

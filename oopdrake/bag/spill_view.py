@@ -19,14 +19,21 @@ LOBE_COLOR = Rgba(0.95, 0.85, 0.6, 0.9)
 PREFIX = "/lobes"
 
 
-def lobe_boxes(layout: BagLayout, spill: SpillGeometry, state: np.ndarray, q_m: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Each lobe's box in the module frame: centre (n, 3) m, size (n, 3) m as (outward width,
-    edge length, depth), outward normal (n, 2); shut lobes have zero width."""
-    _, edge, normal = layout.boundary_segments()
-    centres = layout.panel_centres_m()[spill.panel]
+def segment_edges(layout: BagLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Midpoint (n, 2) m of each boundary segment's footprint edge, its length (n) m and its
+    outward normal (n, 2), in the module x–y plane."""
+    panel, edge, normal = layout.boundary_segments()
     half = 0.5 * np.array([layout.panel_width_m, layout.panel_height_m])
-    edge_mid = centres + normal * half  # midpoint of each segment's footprint edge
+    return layout.panel_centres_m()[panel] + normal * half, edge, normal
+
+
+def lobe_boxes(edges: tuple[np.ndarray, np.ndarray, np.ndarray], spill: SpillGeometry,
+               state: np.ndarray, q_m: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each lobe's box in the module frame, from :func:`segment_edges`: centre (n, 3) m, size
+    (n, 3) m as (outward width, edge length, depth), outward normal (n, 2); shut lobes have
+    zero width."""
+    edge_mid, edge, normal = edges
     width = spill.mean_width_m(state, q_m)
     depth = np.maximum(q_m[spill.panel], 0.0)
     centre = np.column_stack([edge_mid + 0.5 * width[:, None] * normal, 0.5 * depth])
@@ -43,7 +50,8 @@ class LobeView(LeafSystem):
                  X_WM: RigidTransform, period_s: float) -> None:
         super().__init__()
         self._meshcat = meshcat
-        self._layout = layout
+        self._n_panels = layout.n_panels
+        self._edges = segment_edges(layout)  # fixed: the footprint does not move in M
         self._spill = spill
         self._X_WM = X_WM
         self._panels = self.DeclareVectorInputPort("panel_state", 2 * layout.n_panels)
@@ -57,8 +65,8 @@ class LobeView(LeafSystem):
         self.DeclareForcedPublishEvent(self._publish)
 
     def _publish(self, context: Context) -> EventStatus:
-        q = self._panels.Eval(context)[: self._layout.n_panels]
-        centres, sizes, normals = lobe_boxes(self._layout, self._spill,
+        q = self._panels.Eval(context)[: self._n_panels]
+        centres, sizes, normals = lobe_boxes(self._edges, self._spill,
                                              self._lobes.Eval(context), q)
         t = context.get_time()
         for k, (centre, size, (nx, ny)) in enumerate(zip(centres, sizes, normals, strict=True)):
