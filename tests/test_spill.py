@@ -91,20 +91,21 @@ def test_a_lobe_opens_only_where_its_edge_panel_touches_and_stays_open():
     layout = BagLayout(rows=4, cols=5, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25)
     q = np.full(layout.n_panels, 0.05)
-    state = np.zeros(2 * geometry.n)
+    state = np.zeros(geometry.state_size)
     free = np.zeros(layout.n_panels)
+    area = layout.panel_area_m2
     for _ in range(2000):  # 0.1 s at 60 kPa, nothing touched: the free bag keeps its column
-        state = geometry.step(state, q, free, 60e3, 5e-5)
+        state = geometry.step(state, q, free, area, 60e3, 5e-5)
     assert not state.any()
     touched = free.copy()
-    touched[0] = 1e-4  # the corner panel (two segments) presses something
+    touched[0] = 2.0 * area  # the corner panel (two segments) pressed over its whole face
     for _ in range(100):  # 5 ms
-        state = geometry.step(state, q, touched, 60e3, 5e-5)
+        state = geometry.step(state, q, touched, area, 60e3, 5e-5)
     phi, _ = geometry.split(state)
     assert np.array_equal(np.nonzero(phi)[0], np.nonzero(geometry.panel == 0)[0])
     assert np.all(phi[geometry.panel == 0] == 1.0)
     for _ in range(100):  # contact lost: the open lobe is still a pressurised volume
-        state = geometry.step(state, q, free, 60e3, 5e-5)
+        state = geometry.step(state, q, free, area, 60e3, 5e-5)
     assert np.all(geometry.split(state)[0][geometry.panel == 0] == 1.0)
     # The fabric draws an open lobe shut as its face edge reaches the strap length.
     full = np.concatenate([np.ones(geometry.n), np.zeros(geometry.n)])
@@ -113,10 +114,39 @@ def test_a_lobe_opens_only_where_its_edge_panel_touches_and_stays_open():
     assert depths[0] > depths[1] > depths[2] == 0.0
 
 
+def _overlap_m2(layout: BagLayout, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
+    """Area of each panel face that the rectangle [x0, x1] × [y0, y1] covers, m²."""
+    c = layout.panel_centres_m()
+    hw, hh = 0.5 * layout.panel_width_m, 0.5 * layout.panel_height_m
+    dx = np.clip(np.minimum(c[:, 0] + hw, x1) - np.maximum(c[:, 0] - hw, x0), 0.0, None)
+    dy = np.clip(np.minimum(c[:, 1] + hh, y1) - np.maximum(c[:, 1] - hh, y0), 0.0, None)
+    return dx * dy
+
+
+@pytest.mark.parametrize(("rows", "cols"), [(4, 5), (8, 10), (13, 17)])
+def test_lobes_open_along_the_covered_edge_whatever_the_grid(rows, cols):
+    """A body over a corner of the face, past the footprint's edge: the lobes open along the
+    stretch of edge it covers, so at one depth they hold g(q) × that length on every grid
+    (a coarse edge panel touched at one end does not open its whole edge)."""
+    layout = BagLayout(rows=rows, cols=cols, strap_length_m=L)
+    geometry = SpillGeometry.of(layout, 0.25)
+    w, h = layout.width_m, layout.height_m
+    x1, y1 = -0.5 * w + 0.27 * w, -0.5 * h + 0.61 * h  # cuts through panels of every grid
+    blocked = _overlap_m2(layout, -w, x1, -h, y1)
+    q = np.full(layout.n_panels, 0.05)
+    state = np.zeros(geometry.state_size)
+    for _ in range(400):  # 20 ms at 60 kPa: every lobe that may open is at its cap
+        state = geometry.step(state, q, blocked, layout.panel_area_m2, 60e3, 5e-5)
+    covered_edge_m = (x1 + 0.5 * w) + (y1 + 0.5 * h)
+    expected = lobe_area_m2_per_m(np.array([0.05]), L)[0] * covered_edge_m
+    assert geometry.volume_m3(state, q) == pytest.approx(expected, rel=1e-9)
+
+
 def test_spill_off_leaves_the_lobes_shut():
     layout = BagLayout(rows=2, cols=2, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25, enabled=False)
-    state = geometry.step(np.zeros(2 * geometry.n), np.full(4, 0.05), np.ones(4), 60e3, 5e-5)
+    state = geometry.step(np.zeros(geometry.state_size), np.full(4, 0.05), np.ones(4),
+                          layout.panel_area_m2, 60e3, 5e-5)
     assert not state.any()
 
 

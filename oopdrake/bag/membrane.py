@@ -275,7 +275,7 @@ class BagGeometry(LeafSystem):
         self._panel_of_geometry = {gid: i for i, gid in enumerate(handles.geometry_ids)}
         self._panel_of_body = {j.child_body().index(): i for i, j in enumerate(handles.joints)}
         self._state = self.DeclareVectorInputPort("panel_state", 2 * n)
-        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * handles.spill.n)
+        self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
         self._contact = self.DeclareAbstractInputPort("contact_results",
                                                       AbstractValue.Make(_empty_contacts()))
         state = {self.input_port_ticket(self._state.get_index()),
@@ -472,7 +472,7 @@ class MembraneLoad(LeafSystem):
             self._forces.append(f)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
-        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * handles.spill.n)
+        self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: AbstractValue.Make(list(self._forces)), self._calc)
         self._zero = np.zeros(3)

@@ -16,12 +16,17 @@ g'(q*) = 0 (an assumption in place of the circular segment, whose slope is unbou
 The strap length thus sets how far a blocked bag spreads round the occupant, and with it the
 volume and the pressure.
 
-One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, 1]:
-V = Σ l·φ·g(q). Its pressure loads are those of the volume it encloses (virtual work), so the
+One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, c]:
+V = Σ l·φ·g(q). The cap c is the largest share of the edge panel's face an obstacle has
+covered so far (its contact patch over the face): a lobe forms only along the stretch of
+edge that the obstacle holds back, so a body touching the corner of a coarse edge panel opens
+a short lobe, not the panel's whole edge, and the spilled volume does not depend on how finely
+the face is cut. Its pressure loads are those of the volume it encloses (virtual work), so the
 gas energy balance holds: Δp·l·g(q) on φ, and Δp·l·φ·g'(q) on the edge panel's travel, which
 the edge panel's contact carries into the obstacle. The lobe's moving fabric is its side-wall
 strip, μ·l·L, swinging out over L/2. A free bag never spills: a lobe opens only where its edge
-panel touches something, and once open it stays a pressure-driven volume; the calibrated
+panel touches something, and the cap, once reached, stays (an open lobe is a pressurised volume
+until the fabric draws it shut, q → L, whether or not the obstacle still holds it); the calibrated
 form, the 3.44 L column, holds until the bag meets an obstacle. Assumptions and their reasons
 are in ``models/README.md`` (section "Airbag: side-wall spill").
 """
@@ -91,9 +96,18 @@ class SpillGeometry:
         """Number of segments."""
         return len(self.panel)
 
+    @property
+    def state_size(self) -> int:
+        """Length of the state vector: opening φ, its rate and its cap c per segment."""
+        return 3 * self.n
+
     def split(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The state vector's opening φ (–) and its rate (1/s) per segment."""
-        return state[: self.n], state[self.n:]
+        return state[: self.n], state[self.n: 2 * self.n]
+
+    def cap(self, state: np.ndarray) -> np.ndarray:
+        """The largest opening each lobe may reach, c ∈ [0, 1] (see the module docstring)."""
+        return state[2 * self.n:]
 
     def _g(self, q_m: np.ndarray) -> np.ndarray:
         return lobe_area_m2_per_m(q_m[self.panel], self.strap_length_m)
@@ -131,36 +145,43 @@ class SpillGeometry:
         return out
 
     def step(self, state: np.ndarray, q_m: np.ndarray, blocked_m2: np.ndarray,
-             gauge_pa: float, dt_s: float) -> np.ndarray:
-        """The state one period on (semi-implicit Euler, inelastic at shut and at open)."""
+             panel_area_m2: float, gauge_pa: float, dt_s: float) -> np.ndarray:
+        """The state one period on (semi-implicit Euler, inelastic at shut and at the cap).
+
+        ``blocked_m2``: contact patch area on each panel face, m²; over ``panel_area_m2`` it
+        is the share of the edge panel an obstacle covers, which raises the cap.
+        """
         phi, rate = self.split(state)
-        gate = self.enabled & ((phi > 0.0) | (blocked_m2[self.panel] > 0.0))
+        covered = np.clip(blocked_m2[self.panel] / panel_area_m2, 0.0, 1.0)
+        cap = np.maximum(self.cap(state), covered) if self.enabled else self.cap(state)
+        gate = cap > 0.0
         # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
         inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
         drive = gauge_pa * self.edge_m * self._g(q_m)
         rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
         phi_next = phi + dt_s * rate
-        stopped = (phi_next >= 1.0) | (phi_next <= 0.0)
-        return np.concatenate([np.clip(phi_next, 0.0, 1.0), np.where(stopped, 0.0, rate)])
+        stopped = (phi_next >= cap) | (phi_next <= 0.0)
+        return np.concatenate([np.clip(phi_next, 0.0, cap), np.where(stopped, 0.0, rate), cap])
 
 
 class SideWallSpill(LeafSystem):
     """The lobes' state, advanced once per plant step (see the module docstring).
 
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``blocked_per_panel_m2`` (n,
-    contact patch area on each panel face). Output: ``state`` (2·segments: openings φ,
-    their rates 1/s) for :class:`oopdrake.bag.membrane.BagGeometry` and
+    contact patch area on each panel face). Output: ``state`` (3·segments: openings φ,
+    their rates 1/s, their caps) for :class:`oopdrake.bag.membrane.BagGeometry` and
     :class:`oopdrake.bag.membrane.MembraneLoad`.
     """
 
-    def __init__(self, geometry: SpillGeometry, ambient_pressure_pa: float,
-                 period_s: float) -> None:
+    def __init__(self, geometry: SpillGeometry, panel_area_m2: float,
+                 ambient_pressure_pa: float, period_s: float) -> None:
         super().__init__()
         self.geometry = geometry
+        self._panel_area = panel_area_m2
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
-        self._index = self.DeclareDiscreteState(BasicVector(np.zeros(2 * geometry.n)))
+        self._index = self.DeclareDiscreteState(BasicVector(np.zeros(geometry.state_size)))
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._panels = self.DeclareVectorInputPort("panel_state", 2 * n_panels)
@@ -171,6 +192,7 @@ class SideWallSpill(LeafSystem):
         x = context.get_discrete_state(self._index).get_value()
         q = self._panels.Eval(context)[: self.geometry.n_panels]
         gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
-        x_next = self.geometry.step(x, q, self._blocked.Eval(context), gauge, self._period)
+        x_next = self.geometry.step(x, q, self._blocked.Eval(context), self._panel_area, gauge,
+                                    self._period)
         discrete_state.get_mutable_vector(self._index).SetFromVector(x_next)
         return EventStatus.Succeeded()

@@ -55,7 +55,7 @@ class LobeView(LeafSystem):
         self._spill = spill
         self._X_WM = X_WM
         self._panels = self.DeclareVectorInputPort("panel_state", 2 * layout.n_panels)
-        self._lobes = self.DeclareVectorInputPort("spill_state", 2 * spill.n)
+        self._lobes = self.DeclareVectorInputPort("spill_state", spill.state_size)
         for k in range(spill.n):
             # The pose goes on the node, the size on its child (a node's pose would reset the
             # scale of its own object).
