@@ -27,7 +27,7 @@ from oopdrake.atomic import replace_folder
 from oopdrake.errors import UserError
 
 #: The per-panel channels (travel and velocity of each panel of the bag face).
-PANEL_CHANNEL = re.compile(r"^panel_\d+_(travel_m|velocity_mps)$")
+PANEL_CHANNEL = re.compile(r"^panel_\d+_(travel_m|velocity_mps|blocked_m2)$")
 
 
 def stored_channels(channels: pd.DataFrame, all_channels: bool = False) -> pd.DataFrame:

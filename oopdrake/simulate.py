@@ -6,8 +6,11 @@ directives, bag, finalize, gas and membrane systems, logging, visualisation, sim
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +20,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import Context, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from oopdrake.bag.layout import FULL_VOLUME_FRACTION, BagLayout
@@ -46,7 +49,7 @@ from oopdrake.occupant import (
     injury_metrics,
     sensor_channels,
 )
-from oopdrake.scenario import Pose, Scenario
+from oopdrake.scenario import AirbagConfig, Pose, Scenario, scenario_parameters
 
 
 def pose_to_transform(pose: Pose) -> RigidTransform:
@@ -172,7 +175,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     load = builder.AddNamedSystem("membrane_load", MembraneLoad(
         plant, bag, gas.model.p.ambient_pressure_pa, X_WM.rotation().col(2)))
     spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
-        bag.spill, gas.model.p.ambient_pressure_pa, scenario.time_step_s))
+        bag.spill, bag.layout.panel_area_m2, gas.model.p.ambient_pressure_pa,
+        scenario.time_step_s))
     panel_state = plant.get_state_output_port(bag.model_instance)
     builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
     builder.Connect(panel_state, spill.GetInputPort("panel_state"))
@@ -200,10 +204,12 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     loggers: dict[str, tuple[VectorLogSink, tuple[str, ...]]] = {}
     panel_names = tuple(f"panel_{i}_travel_m" for i in range(layout.n_panels)) + tuple(
         f"panel_{i}_velocity_mps" for i in range(layout.n_panels))
+    blocked_names = tuple(f"panel_{i}_blocked_m2" for i in range(layout.n_panels))
     for key, port, names in (
         ("gas", gas.GetOutputPort("log"), GAS_CHANNELS),
         ("geometry", geometry.GetOutputPort("log"), BagGeometry.LOG_CHANNELS),
         ("panels", panel_state, panel_names),
+        ("blocked", geometry.GetOutputPort("blocked_per_panel_m2"), blocked_names),
         *((("occupant_load", occupant_load.GetOutputPort("loads_n"),
             BagLoadOnOccupant.CHANNELS),) if occupant_load is not None else ()),
     ):
@@ -272,7 +278,10 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
     time the volume reaches 95 % of the largest volume of the run (the end of the deployment,
     also when obstructed: then it includes the time the bag spends pushing the occupant away).
     ``bag_time_to_unfolded_s``: first time every panel is unfolded (at 95 % of its strap
-    length, or stopped by contact). All are measured from the fire time.
+    length, or stopped by contact). ``bag_time_in_place_s``: first time 95 % of the panels have
+    been out (95 % of their strap length) or on something (see :func:`in_place_fraction`),
+    NaN if the bag never gets there; ``bag_in_place_fraction_35ms``: the share of panels in
+    place ``IN_PLACE_BY_S`` after firing. All are measured from the fire time.
     ``bag_face_tension_capped_s``: time for which the face's Laplace tension was held at the
     plant step's stability cap (0 when the step resolves the tension throughout).
     """
@@ -284,6 +293,9 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
     reached = np.nonzero(v >= FULL_VOLUME_FRACTION * full)[0]
     deployed = np.nonzero(v >= FULL_VOLUME_FRACTION * np.max(v))[0]
     unfolded = np.nonzero(channels["bag_unfolded_fraction"].to_numpy() >= 1.0)[0]
+    in_place = in_place_fraction(channels, layout, fire_time_s)
+    placed = np.nonzero(in_place >= FULL_VOLUME_FRACTION)[0]
+    by = np.nonzero(t - fire_time_s <= IN_PLACE_BY_S + 1e-12)[0]
     model = built.gas.model
     return {
         "bag_peak_pressure_pa": float(np.max(p)),
@@ -292,6 +304,11 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
         "bag_time_to_deployed_s": float(t[deployed[0]] - fire_time_s),
         "bag_time_to_unfolded_s": (float(t[unfolded[0]] - fire_time_s) if unfolded.size
                                    else math.nan),
+        "bag_time_in_place_s": (float(t[placed[0]] - fire_time_s) if placed.size
+                                else math.nan),
+        "bag_in_place_fraction_35ms": (float(in_place[by[-1]])
+                                       if t[-1] - fire_time_s >= IN_PLACE_BY_S - 1e-12
+                                       else math.nan),
         "bag_face_tension_capped_s": _tension_capped_s(built, t, p),
         "bag_full_volume_m3": float(full),
         "bag_peak_volume_m3": float(np.max(v)),
@@ -301,6 +318,31 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
         "bag_mass_balance_rel_error": float(model.mass_balance_error(gas_state_0, gas_state)),
         "bag_energy_balance_rel_error": float(model.energy_balance_error(gas_state_0, gas_state)),
     }
+
+
+#: The study's latest full deployment in the vehicle, s after firing (STUDY.md §3: 20–35 ms).
+IN_PLACE_BY_S = 0.035
+
+
+def in_place_fraction(channels: pd.DataFrame, layout: BagLayout,
+                      fire_time_s: float) -> np.ndarray:
+    """Share of panels in place at each sample (0 … 1, never falling).
+
+    A panel is in place once, since firing, it has reached 95 % of its strap length (out) or
+    touched something (on the occupant, the seat, the door): a bag in place has nothing left
+    to unfold. Unlike the volume-based deployment time, a weak bag that stalls part-way out
+    never gets there. A bag counts as in place at 95 % of its panels (as it counts as full at
+    95 % of its volume): a panel between two contacts, held back by the face's tension, may
+    never be out or touching (the nominal Heidelberg bag: one edge panel of 130 stays at 77 %
+    of its strap beside the chest).
+    """
+    n = layout.n_panels
+    q = channels[[f"panel_{i}_travel_m" for i in range(n)]].to_numpy()
+    blocked = channels[[f"panel_{i}_blocked_m2" for i in range(n)]].to_numpy()
+    fired = (channels["time_s"].to_numpy() >= fire_time_s)[:, None]
+    placed = fired & ((q >= BagGeometry.UNFOLDED_TRAVEL_FRACTION * layout.strap_length_m)
+                      | (blocked > 0.0))
+    return np.mean(np.logical_or.accumulate(placed, axis=0), axis=1)
 
 
 def _tension_capped_s(built: Built, t_s: np.ndarray, p_pa: np.ndarray) -> float:
@@ -334,10 +376,89 @@ def advance_folded_then_fired(simulator: Simulator, plant, bag: BagHandles,
     simulator.AdvanceTo(duration_s)
 
 
+#: Scenario fields that act only once the inflator fires (airbag.<name>): design points that
+#: differ only in these share one settle (tests/test_settle.py shows the branch is exact).
+FIRED_ONLY_FIELDS = ("mass_flow_scale", "strap_length_m", "fabric_permeability")
+
+
+def settle_key(scenario: Scenario) -> str:
+    """What the occupant's settle before firing depends on: the scenario without the fields
+    that act only from the fire time on."""
+    airbag = dataclasses.replace(scenario.airbag,
+                                 **{f: getattr(AirbagConfig(), f) for f in FIRED_ONLY_FIELDS})
+    return json.dumps(scenario_parameters(dataclasses.replace(scenario, airbag=airbag)),
+                      sort_keys=True, default=str)
+
+
+@dataclass
+class Settled:
+    """A run stopped at its fire time: the diagram's state then, and its channels before."""
+
+    context: Context
+    channels: pd.DataFrame
+
+
+#: Settled states of this process, by settle_key (a batch worker meets each configuration of
+#: its design again and again; a few are kept).
+_SETTLED: OrderedDict[str, Settled] = OrderedDict()
+_SETTLED_KEEP = 4
+
+
+def settled(scenario: Scenario) -> Settled:
+    """The scenario settled to its fire time with the bag folded, once per process and key."""
+    key = settle_key(scenario)
+    if key in _SETTLED:
+        _SETTLED.move_to_end(key)
+        return _SETTLED[key]
+    built = build_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    fire = min(max(scenario.airbag.fire_time_s, 0.0), scenario.duration_s)
+    plant_context = built.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    for joint in built.bag.joints:
+        joint.Lock(plant_context)
+    # Stop here: a further AdvanceTo, even to the same time, would take the updates due at
+    # the fire time, which the branched run takes at its first step, as the full run does.
+    simulator.AdvanceTo(fire)
+    context = simulator.get_context()
+    channels = collect_channels(built, context)
+    result = Settled(context.Clone(), channels[channels["time_s"] < fire].copy())
+    _SETTLED[key] = result
+    while len(_SETTLED) > _SETTLED_KEEP:
+        _SETTLED.popitem(last=False)
+    return result
+
+
+def _start_from(context: Context, start: Settled) -> None:
+    """Put a fresh context of a same-structure diagram into the settled state (state only:
+    parameters, such as the folded bag's joint locks, stay the fresh context's)."""
+    context.SetTime(start.context.get_time())
+    source = start.context
+    if source.num_continuous_states():
+        context.get_mutable_continuous_state().SetFrom(source.get_continuous_state())
+    if source.num_discrete_state_groups():
+        context.get_mutable_discrete_state().SetFrom(source.get_discrete_state())
+    if source.num_abstract_states():
+        context.get_mutable_abstract_state().SetFrom(source.get_abstract_state())
+
+
 def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
-                 realtime_rate: float = 0.0, publish_period_s: float | None = None) -> RunResult:
-    """Simulate one scenario; a solver failure gives status 'failed' with its reason."""
+                 realtime_rate: float = 0.0, publish_period_s: float | None = None,
+                 share_settle: bool = False) -> RunResult:
+    """Simulate one scenario; a solver failure gives status 'failed' with its reason.
+
+    ``share_settle``: start at the fire time from this process's settle of the same
+    configuration (:func:`settled`; the first run of a configuration settles it). The metrics
+    and channels are those of the full run. Ignored with a live view (it shows the settle).
+    """
     wall_start = time.perf_counter()
+    fire = min(max(scenario.airbag.fire_time_s, 0.0), scenario.duration_s)
+    start = None
+    if share_settle and meshcat is None and fire > 0.0:
+        try:
+            start = settled(scenario)
+        except (RuntimeError, ArithmeticError):
+            start = None  # the full run below meets the failure and reports it
     built = build_diagram(scenario, meshcat, publish_period_s)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -346,6 +467,8 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
     x0 = built.gas.get_state(gas_context)
     status, reason = "ok", ""
     try:
+        if start is not None:
+            _start_from(context, start)
         simulator.Initialize()
         advance_folded_then_fired(simulator, built.plant, built.bag,
                                   scenario.airbag.fire_time_s, scenario.duration_s)
@@ -353,6 +476,8 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
         status, reason = "failed", f"simulation failed at t = {context.get_time():.6f} s: " + (
             str(e).splitlines()[0] if str(e) else e.__class__.__name__)
     channels = collect_channels(built, context)
+    if start is not None:
+        channels = pd.concat([start.channels, channels], ignore_index=True)
     x = built.gas.get_state(gas_context)
     metrics: dict[str, float] = {}
     if len(channels) > 1:
@@ -364,7 +489,9 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
                                           scenario.airbag.fire_time_s))
         except ValueError as e:
             status, reason = "failed", f"injury criteria: {e}"
-    may_be_nan = ("bag_time_to_full_s", "bag_time_to_unfolded_s")
+    # Times a bag may never reach, and the in-place share of a run shorter than 35 ms.
+    may_be_nan = ("bag_time_to_full_s", "bag_time_to_unfolded_s", "bag_time_in_place_s",
+                  "bag_in_place_fraction_35ms")
     finite = all(math.isfinite(v) for k, v in metrics.items()
                  if k not in may_be_nan and not isinstance(v, str))
     if status == "ok" and not (finite and np.isfinite(channels.to_numpy()).all()):

@@ -16,12 +16,13 @@ factors:
   C: {field: airbag.fabric_permeability, low: 0.0,  high: 0.01, name: fabric permeability}
 configurations: [scenarios/twg_3_3_3_2_hiii3yo.yaml, scenarios/twg_3_3_3_5_hiii6yo.yaml, scenarios/twg_3_3_3_6_sid2s.yaml]
 # The study's question turned round: the bag that hurts the worst-off occupant least (the
-# largest %IARV of the three configurations), while it still deploys within the study's
-# 20-35 ms in every configuration (a bag in place in time to restrain: the weakest inflator
-# alone is not an answer). Known gap: bag_time_to_deployed_s is the time to 95 % of the run's
-# own largest volume, which a weak bag that never unfolds meets early, so this goal still
-# finds the weakest inflator (README, "oopdrake optimize"); a measure of the bag in place by
-# 35 ms is the missing metric.
+# largest %IARV of the three configurations), while it is still in place in time to restrain
+# in every configuration: 95 % of its face panels out to their straps or on the occupant
+# 35 ms after firing (the study's latest full deployment in the vehicle, docs/study.md §3;
+# bag_in_place_fraction_35ms, fully desirable from 0.95, not at all below 0.90). A weak
+# inflator that leaves the bag part-way out is therefore not an answer; the volume-based
+# bag_time_to_deployed_s could not say so (a stalled bag reaches 95 % of its own largest
+# volume early).
 goals:
   - {response: max_iarv_pct, goal: minimize, over: worst}
-  - {response: bag_time_to_deployed_s, goal: in_range, low: 0.020, high: 0.035, over: each}
+  - {response: bag_in_place_fraction_35ms, goal: maximize, low: 0.90, high: 0.95, over: each}

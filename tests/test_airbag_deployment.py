@@ -154,3 +154,40 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(soft_ball):
     advance_folded_then_fired(simulator, plant, built.bag, 0.0, scenario.duration_s)
     assert peak_axial[0] > 200.0  # the bag does press the ball
     assert worst_excess[0] <= 0.0
+
+
+def test_a_panel_is_in_place_once_out_or_on_something_and_stays_so():
+    """in_place_fraction latches each panel from firing on: out (95 % of its strap) or
+    touching; touches before firing do not count."""
+    import pandas as pd
+
+    from oopdrake.bag.layout import BagLayout
+    from oopdrake.simulate import in_place_fraction
+
+    layout = BagLayout(rows=1, cols=3, strap_length_m=0.2)
+    t = np.array([0.0, 0.01, 0.02, 0.03, 0.04])
+    channels = pd.DataFrame({
+        "time_s": t,
+        "panel_0_travel_m": [0.0, 0.0, 0.19, 0.10, 0.05],   # out at 0.02 s, then pushed back
+        "panel_1_travel_m": [0.0, 0.0, 0.0, 0.05, 0.05],
+        "panel_2_travel_m": [0.0, 0.0, 0.0, 0.15, 0.18],    # stalls short of its strap
+        "panel_0_blocked_m2": [0.0] * 5,
+        "panel_1_blocked_m2": [1e-4, 0.0, 0.0, 2e-5, 0.0],  # touched before firing, then at 0.03
+        "panel_2_blocked_m2": [0.0] * 5,
+    })
+    fraction = in_place_fraction(channels, layout, fire_time_s=0.01)
+    assert np.allclose(fraction, [0.0, 0.0, 1 / 3, 2 / 3, 2 / 3])
+
+
+def test_the_bag_is_in_place_when_full_or_on_a_plate_and_not_when_it_stalls(free, blocked):
+    """The free bag is in place (95 % of its panels out or on something) by the time it is
+    full; on a plate 8 cm out its panels touch it sooner; an inflator too weak to fill the
+    bag leaves it short by 35 ms."""
+    m = free.metrics
+    assert m["bag_in_place_fraction_35ms"] == 1.0
+    assert m["bag_time_to_full_s"] - 0.002 <= m["bag_time_in_place_s"] <= 0.025
+    assert blocked.metrics["bag_time_in_place_s"] < m["bag_time_in_place_s"]
+    weak = run_scenario(load_scenario(FREE, ["airbag.mass_flow_scale=0.3",
+                                             "duration_s=0.05"])).metrics
+    assert weak["bag_in_place_fraction_35ms"] < 0.95
+    assert np.isnan(weak["bag_time_in_place_s"])

@@ -61,7 +61,7 @@ def test_extreme_designs_finish_and_stay_physical(name, overrides):
     # that leaks faster than it fills (A = 1.4, η = 0.05) chatters around ambient; before the
     # gas step split the steps in which its outflow switches on, it kept 1e-3.
     assert result.metrics["bag_energy_balance_rel_error"] < 1e-5
-    may_be_nan = {"bag_time_to_full_s", "bag_time_to_unfolded_s"}
+    may_be_nan = {"bag_time_to_full_s", "bag_time_to_unfolded_s", "bag_time_in_place_s"}
     for key, value in result.metrics.items():
         if isinstance(value, float) and key not in may_be_nan:
             assert math.isfinite(value), key

@@ -5,7 +5,7 @@ configurations of the batch combine::
 
     goals:
       - {response: max_iarv_pct, goal: minimize, over: worst}
-      - {response: bag_time_to_deployed_s, goal: in_range, low: 0.020, high: 0.035, over: each}
+      - {response: bag_in_place_fraction_35ms, goal: maximize, low: 0.90, high: 0.95, over: each}
 
 ``goal``: ``minimize`` / ``maximize`` (``low`` … ``high`` is the ramp from desirable to not; by
 default the range the batch's runs span), ``target`` (``target`` with ``low`` and ``high`` the
