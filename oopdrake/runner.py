@@ -27,8 +27,11 @@ def run_to_folder(scenario_path: str | Path, overrides: Sequence[str], out_dir: 
                   meshcat=None, realtime_rate: float = 0.0,
                   publish_period_s: float | None = None, name: str | None = None,
                   scenario: Scenario | None = None, all_channels: bool = False,
-                  isomme: bool = False) -> tuple[RunResult, dict]:
+                  isomme: bool = False, share_settle: bool = False) -> tuple[RunResult, dict]:
     """Load, simulate and write one run; returns the result and the summary written.
+
+    ``share_settle``: start from this process's settle of the same configuration (see
+    :func:`oopdrake.simulate.run_scenario`; the same numbers as a run of its own).
 
     ``all_channels`` also stores every panel's travel and velocity; ``isomme`` adds the ISO-MME
     export of the dummy channels (``isomme/``).
@@ -44,7 +47,7 @@ def run_to_folder(scenario_path: str | Path, overrides: Sequence[str], out_dir: 
     out = Path(out_dir)
     check_out_dir(out)
     result = run_scenario(scenario, meshcat=meshcat, realtime_rate=realtime_rate,
-                          publish_period_s=publish_period_s)
+                          publish_period_s=publish_period_s, share_settle=share_settle)
     summary = summary_dict(name or Path(scenario_path).stem, result.status, result.reason,
                            scenario_parameters(scenario), result.metrics)
     full = result.metrics.get("bag_full_volume_m3")

@@ -47,7 +47,7 @@ def run_point(key: str, value: float, out: Path) -> dict:
     summary = read_summary(folder)
     if summary is None or summary.get("status") != "ok":
         _, summary = run_to_folder(SCENARIO, [f"{field}={value!r}"], folder,
-                                   name=f"heidelberg_{key}_{value:g}")
+                                   name=f"heidelberg_{key}_{value:g}", share_settle=True)
     m = summary["metrics"]
     return {"factor": key, "field": field, "level": value, "status": summary["status"],
             "peak_vc_mps": m.get("vc_mps"),

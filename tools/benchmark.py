@@ -11,6 +11,8 @@ Prints (or, with --json, one JSON object with these keys):
   membrane-load, sensor and logger systems; the panels get the full run's panel forces as a
   generalized-force trajectory, so the bag deploys and touches the dummy the same way.
   Measured side by side in this process.
+* ``settle_sharing_speedup``: two SID-IIs design points run each from t = 0, over the same two
+  with the second started from the first one's settle (the batches' default).
 * ``speedup_2_workers``: the 24-run study (scenarios/paper_doe.yaml) with 1 worker divided by 2
   workers, same machine, same run (skipped with --skip-study).
 * ``peak_rss_mb``: largest resident set of a worker process (MB).
@@ -108,6 +110,29 @@ def overhead_ratio() -> dict[str, float]:
     return {"full_s": full, "bare_plant_s": bare, "ratio": full / bare}
 
 
+def settle_sharing(config: str = "twg_3_3_3_6_sid2s") -> dict[str, float]:
+    """Two design points of one configuration in one process, each run from t = 0 against the
+    second started from the first one's settle (``share_settle``): wall seconds and the ratio
+    (the reference path over the default one)."""
+    from oopdrake import simulate
+    from oopdrake.scenario import load_scenario
+
+    points = (["airbag.mass_flow_scale=1.4", "airbag.strap_length_m=0.5"],
+              ["airbag.mass_flow_scale=9", "airbag.strap_length_m=0.14"])
+    path = ROOT / "scenarios" / f"{config}.yaml"
+    start = time.perf_counter()
+    for overrides in points:
+        simulate.run_scenario(load_scenario(path, overrides))
+    reference = time.perf_counter() - start
+    simulate._SETTLED.clear()
+    start = time.perf_counter()
+    for overrides in points:
+        simulate.run_scenario(load_scenario(path, overrides), share_settle=True)
+    shared = time.perf_counter() - start
+    return {"per_run_settle_s": reference, "shared_settle_s": shared,
+            "speedup": reference / shared}
+
+
 def study_speedup() -> dict[str, float]:
     """Wall time of the 24-run study with 1 and 2 workers; largest worker RSS."""
     times = {}
@@ -130,6 +155,9 @@ def main() -> int:
     parser.add_argument("--skip-study", action="store_true", help="skip the 2 × 24-run study")
     args = parser.parse_args()
     result: dict = {"real_time_factor": real_time_factors()}
+    sharing = settle_sharing()
+    result["settle_sharing_speedup"] = sharing["speedup"]
+    result["settle_sharing_detail_s"] = {k: v for k, v in sharing.items() if k != "speedup"}
     overhead = overhead_ratio()
     result["overhead_ratio"] = overhead["ratio"]
     result["overhead_detail_s"] = {k: v for k, v in overhead.items() if k != "ratio"}

@@ -57,13 +57,16 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
 
     Never raises for a failing run: an exception becomes ``status: failed`` with its reason (and
     a failed summary.json in the run folder). Drake is imported here, in the worker process.
+    Design points of one configuration start from the worker's one settle of it
+    (``share_settle``, default on: the same numbers as runs of their own).
     """
     index = task.get("index")
     try:
         from oopdrake.runner import run_to_folder
 
         _, summary = run_to_folder(task["scenario"], task["overrides"], task["out_dir"],
-                                   name=task.get("name"))
+                                   name=task.get("name"),
+                                   share_settle=task.get("share_settle", True))
         return {"index": index, "status": summary["status"],
                 "reason": summary.get("reason", "")}
     except Exception as exc:  # noqa: BLE001 - every failure is recorded, the batch goes on

@@ -138,6 +138,14 @@ def _finite_scalar(x: object, what: str) -> float:
     return v
 
 
+#: Times within this of a curve's first point are that point, s. A run's step times are sums
+#: of the plant step, a few ulps off the fire time (399 · 5e-5 + 5e-5 = 0.020000000000000004),
+#: and a ramp from 0 would otherwise deliver, in the step that ends at the fire time, a
+#: round-off sliver of gas (3e-24 kg) in proportion to the inflator's scale: the state at the
+#: fire time would then depend on the design (oopdrake.simulate.settled shares it).
+TIME_SNAP_S = 1e-12
+
+
 class MassFlowCurve:
     """Tabulated, piecewise-linear inflator mass flow ṁ(t) [kg/s] of time t [s].
 
@@ -185,6 +193,8 @@ class MassFlowCurve:
     def __call__(self, t: float | npt.ArrayLike) -> float | np.ndarray:
         """Mass flow at time ``t`` [s], kg/s."""
         if isinstance(t, (float, int)):
+            if abs(t - self._t0) <= TIME_SNAP_S:
+                t = self._t0
             if self._t0 <= t <= self._t1:
                 i = bisect_right(self._t, t) - 1
                 return self._m[i] + self._s[i] * (t - self._t[i])
@@ -194,6 +204,7 @@ class MassFlowCurve:
         a = np.asarray(t, dtype=float)
         if np.any(np.isnan(a)):
             raise UserError("mass-flow curve evaluated at NaN time")
+        a = np.where(np.abs(a - self._t0) <= TIME_SNAP_S, self._t0, a)
         out = np.interp(a, self._t_arr, self._m_arr, left=0.0, right=0.0)
         return float(out) if out.ndim == 0 else out
 
@@ -202,6 +213,7 @@ class MassFlowCurve:
         a = np.asarray(t, dtype=float)
         if np.any(np.isnan(a)):
             raise UserError("mass-flow curve integrated to NaN time")
+        a = np.where(np.abs(a - self._t0) <= TIME_SNAP_S, self._t0, a)
         tt = np.clip(a, self._t_arr[0], self._t_arr[-1])
         i = np.clip(np.searchsorted(self._t_arr, tt, side="right") - 1, 0, len(self._t) - 2)
         t_i = self._t_arr[i]
