@@ -74,7 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--isomme", action="store_true",
                      help="also export the dummy channels as ISO-MME (isomme/)")
     run.add_argument("--all-channels", action="store_true",
-                     help="also store every panel's travel and velocity in channels.parquet")
+                     help="also store every panel's travel, velocity and contact patch area in "
+                     "channels.parquet")
     run.set_defaults(func=_run_command)
     from oopdrake.doe import commands as doe_commands
     from oopdrake.doe import fit_command

@@ -26,7 +26,7 @@ import pandas as pd
 from oopdrake.atomic import replace_folder
 from oopdrake.errors import UserError
 
-#: The per-panel channels (travel and velocity of each panel of the bag face).
+#: The per-panel channels (travel, velocity and contact patch area of each panel of the face).
 PANEL_CHANNEL = re.compile(r"^panel_\d+_(travel_m|velocity_mps|blocked_m2)$")
 
 

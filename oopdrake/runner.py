@@ -33,8 +33,8 @@ def run_to_folder(scenario_path: str | Path, overrides: Sequence[str], out_dir: 
     ``share_settle``: start from this process's settle of the same configuration (see
     :func:`oopdrake.simulate.run_scenario`; the same numbers as a run of its own).
 
-    ``all_channels`` also stores every panel's travel and velocity; ``isomme`` adds the ISO-MME
-    export of the dummy channels (``isomme/``).
+    ``all_channels`` also stores every panel's travel, velocity and contact patch area;
+    ``isomme`` adds the ISO-MME export of the dummy channels (``isomme/``).
 
     User errors (bad file, field, value, output path) raise UserError before anything is
     simulated or written. The folder appears only when complete (see ``write_results``).

@@ -131,7 +131,8 @@ def test_cli_run_writes_summary_channels_and_plot(tmp_path):
                  "duration_s=0.002"]) == 0
     every = pd.read_parquet(tmp_path / "all" / "channels.parquet")
     panels = [c for c in every.columns if c.startswith("panel_")]
-    assert len(panels) == 2 * BagLayout().n_panels and len(every.columns) == len(
+    # Travel, velocity and contact patch area of every panel.
+    assert len(panels) == 3 * BagLayout().n_panels and len(every.columns) == len(
         channels.columns) + len(panels)
 
 

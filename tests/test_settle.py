@@ -12,7 +12,8 @@ from oopdrake import simulate
 from oopdrake.scenario import load_scenario
 
 SID = "scenarios/twg_3_3_3_6_sid2s.yaml"
-#: 4 ms past the fire time: the inflator is burning and the pack unfolding.
+HEIDELBERG = "scenarios/heidelberg.yaml"
+#: 4 ms past the fire time (0.1 s): the inflator is burning and the pack unfolding.
 SHORT = ["duration_s=0.104"]
 
 
@@ -27,14 +28,17 @@ def test_the_settle_key_ignores_only_what_acts_from_the_fire_time():
 
 
 def test_a_design_point_branched_from_another_ones_settle_is_bit_identical_to_its_own_run():
-    """Settle the study's weakest corner, branch its strongest from it: channels and metrics
-    equal those of the strong corner run from t = 0 (NaN where both are NaN)."""
+    """Settle the study's weakest corner of the Heidelberg test (the 50th male on his seat,
+    2 cm from the wall, 20 ms), branch its strongest from it: channels and metrics equal
+    those of the strong corner run from t = 0 (NaN where both are NaN)."""
     simulate._SETTLED.clear()
-    weak = load_scenario(SID, SHORT + ["airbag.mass_flow_scale=1.4", "airbag.strap_length_m=0.5",
-                                       "airbag.fabric_permeability=0.01"])
-    strong = load_scenario(SID, SHORT + ["airbag.mass_flow_scale=9",
-                                         "airbag.strap_length_m=0.14",
-                                         "airbag.fabric_permeability=0.0"])
+    short = ["duration_s=0.034"]  # 14 ms past the fire time
+    weak = load_scenario(HEIDELBERG, short + ["airbag.mass_flow_scale=1.4",
+                                              "airbag.strap_length_m=0.5",
+                                              "airbag.fabric_permeability=0.01"])
+    strong = load_scenario(HEIDELBERG, short + ["airbag.mass_flow_scale=9",
+                                                "airbag.strap_length_m=0.14",
+                                                "airbag.fabric_permeability=0.0"])
     simulate.settled(weak)
     assert len(simulate._SETTLED) == 1
     branched = simulate.run_scenario(strong, share_settle=True)
@@ -43,6 +47,7 @@ def test_a_design_point_branched_from_another_ones_settle_is_bit_identical_to_it
     assert branched.status == full.status == "ok"
     pd.testing.assert_frame_equal(branched.channels, full.channels, check_exact=True)
     assert full.metrics["bag_peak_pressure_pa"] > 101.3e3 + 500.0  # the bag is filling
+    assert full.metrics["bag_peak_load_thorax_n"] > 0.0  # and on his chest
     for key, value in full.metrics.items():
         if key == "wall_time_s":
             continue
