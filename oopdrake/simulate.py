@@ -354,16 +354,17 @@ def _tension_capped_s(built: Built, t_s: np.ndarray, p_pa: np.ndarray) -> float:
     return float(np.sum(np.diff(t_s)[capped[1:]]))
 
 
-def advance_folded_then_fired(simulator: Simulator, plant, bag: BagHandles,
-                              fire_time_s: float, duration_s: float) -> None:
-    """Advance to ``duration_s`` with the bag's panels locked at their folded depth until
-    ``fire_time_s``.
+def advance_folded_to_fire(simulator: Simulator, plant, bag: BagHandles,
+                           fire_time_s: float, duration_s: float) -> float:
+    """Advance to the fire time (clamped to [0, ``duration_s``]) with the bag's panels locked
+    at their folded depth, then unlock them; returns that fire time.
 
     A folded bag sits in its module behind the cover until the inflator fires: nothing moves
     it while the occupant settles. Left free, the panels and the trapped air form a gas spring
     whose one-sided fabric leak rectifies round-off (a 3e-11 Pa start above ambient was
     enough): the pack breathed out and collapsed to its minimum depth on some grids and not
-    on others, so the deployment started from a different bag.
+    on others, so the deployment started from a different bag. The updates due at the fire
+    time are left to the next AdvanceTo (any AdvanceTo, even to the same time, takes them).
     """
     context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     fire = min(max(fire_time_s, 0.0), duration_s)
@@ -373,6 +374,14 @@ def advance_folded_then_fired(simulator: Simulator, plant, bag: BagHandles,
         simulator.AdvanceTo(fire)
         for joint in bag.joints:
             joint.Unlock(context)
+    return fire
+
+
+def advance_folded_then_fired(simulator: Simulator, plant, bag: BagHandles,
+                              fire_time_s: float, duration_s: float) -> None:
+    """Advance to ``duration_s``, the bag folded until ``fire_time_s``
+    (:func:`advance_folded_to_fire`)."""
+    advance_folded_to_fire(simulator, plant, bag, fire_time_s, duration_s)
     simulator.AdvanceTo(duration_s)
 
 
@@ -413,13 +422,10 @@ def settled(scenario: Scenario) -> Settled:
     built = build_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.Initialize()
-    fire = min(max(scenario.airbag.fire_time_s, 0.0), scenario.duration_s)
-    plant_context = built.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
-    for joint in built.bag.joints:
-        joint.Lock(plant_context)
-    # Stop here: a further AdvanceTo, even to the same time, would take the updates due at
-    # the fire time, which the branched run takes at its first step, as the full run does.
-    simulator.AdvanceTo(fire)
+    # Stop at the fire time: the branched run takes the updates due then at its first step,
+    # as the full run does.
+    fire = advance_folded_to_fire(simulator, built.plant, built.bag,
+                                  scenario.airbag.fire_time_s, scenario.duration_s)
     context = simulator.get_context()
     channels = collect_channels(built, context)
     result = Settled(context.Clone(), channels[channels["time_s"] < fire].copy())
