@@ -174,9 +174,11 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
     load = builder.AddNamedSystem("membrane_load", MembraneLoad(
         plant, bag, gas.model.p.ambient_pressure_pa, X_WM.rotation().col(2)))
+    mount_ids = plant.GetCollisionGeometriesForBody(models.mount.body())
     spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
-        bag.spill, bag.layout.panel_area_m2, gas.model.p.ambient_pressure_pa,
+        bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], gas.model.p.ambient_pressure_pa,
         scenario.time_step_s))
+    builder.Connect(scene_graph.get_query_output_port(), spill.GetInputPort("geometry_query"))
     panel_state = plant.get_state_output_port(bag.model_instance)
     builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
     builder.Connect(panel_state, spill.GetInputPort("panel_state"))
@@ -281,7 +283,10 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
     length, or stopped by contact). ``bag_time_in_place_s``: first time 95 % of the panels have
     been out (95 % of their strap length) or on something (see :func:`in_place_fraction`),
     NaN if the bag never gets there; ``bag_in_place_fraction_35ms``: the share of panels in
-    place ``IN_PLACE_BY_S`` after firing. All are measured from the fire time.
+    place ``IN_PLACE_BY_S`` after firing; ``bag_volume_fraction_35ms``: the bag's volume then
+    over its full volume (a continuous measure of how far out a free bag is, which a response
+    surface can fit where the in-place share jumps from 0 to 1). All are measured from the
+    fire time; the two at 35 ms are NaN for a run that ends sooner.
     ``bag_face_tension_capped_s``: time for which the face's Laplace tension was held at the
     plant step's stability cap (0 when the step resolves the tension throughout).
     """
@@ -296,6 +301,7 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
     in_place = in_place_fraction(channels, layout, fire_time_s)
     placed = np.nonzero(in_place >= FULL_VOLUME_FRACTION)[0]
     by = np.nonzero(t - fire_time_s <= IN_PLACE_BY_S + 1e-12)[0]
+    long_enough = t[-1] - fire_time_s >= IN_PLACE_BY_S - 1e-12
     model = built.gas.model
     return {
         "bag_peak_pressure_pa": float(np.max(p)),
@@ -306,9 +312,8 @@ def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
                                    else math.nan),
         "bag_time_in_place_s": (float(t[placed[0]] - fire_time_s) if placed.size
                                 else math.nan),
-        "bag_in_place_fraction_35ms": (float(in_place[by[-1]])
-                                       if t[-1] - fire_time_s >= IN_PLACE_BY_S - 1e-12
-                                       else math.nan),
+        "bag_in_place_fraction_35ms": float(in_place[by[-1]]) if long_enough else math.nan,
+        "bag_volume_fraction_35ms": float(v[by[-1]] / full) if long_enough else math.nan,
         "bag_face_tension_capped_s": _tension_capped_s(built, t, p),
         "bag_full_volume_m3": float(full),
         "bag_peak_volume_m3": float(np.max(v)),
@@ -497,7 +502,7 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
             status, reason = "failed", f"injury criteria: {e}"
     # Times a bag may never reach, and the in-place share of a run shorter than 35 ms.
     may_be_nan = ("bag_time_to_full_s", "bag_time_to_unfolded_s", "bag_time_in_place_s",
-                  "bag_in_place_fraction_35ms")
+                  "bag_in_place_fraction_35ms", "bag_volume_fraction_35ms")
     finite = all(math.isfinite(v) for k, v in metrics.items()
                  if k not in may_be_nan and not isinstance(v, str))
     if status == "ok" and not (finite and np.isfinite(channels.to_numpy()).all()):

@@ -87,26 +87,26 @@ def test_lobe_loads_are_the_pressure_work_of_their_volume():
     assert geometry.dvdt_m3_per_s(state, q, v) == pytest.approx(numeric, rel=1e-6)
 
 
-def test_a_lobe_opens_only_where_its_edge_panel_touches_and_stays_open():
+def test_a_lobe_opens_only_where_its_edge_is_held_and_stays_open():
     layout = BagLayout(rows=4, cols=5, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25)
     q = np.full(layout.n_panels, 0.05)
     state = np.zeros(geometry.state_size)
-    free = np.zeros(layout.n_panels)
-    area = layout.panel_area_m2
-    for _ in range(2000):  # 0.1 s at 60 kPa, nothing touched: the free bag keeps its column
-        state = geometry.step(state, q, free, area, 60e3, 5e-5)
+    free = np.zeros(geometry.n_samples, dtype=bool)
+    for _ in range(2000):  # 0.1 s at 60 kPa, nothing held: the free bag keeps its column
+        state = geometry.step(state, q, free, 60e3, 5e-5)
     assert not state.any()
-    touched = free.copy()
-    touched[0] = 2.0 * area  # the corner panel (two segments) pressed over its whole face
+    corner = geometry.panel == 0  # the corner panel's two segments, held along their length
+    held = corner[geometry.sample_segment]
     for _ in range(100):  # 5 ms
-        state = geometry.step(state, q, touched, area, 60e3, 5e-5)
+        state = geometry.step(state, q, held, 60e3, 5e-5)
     phi, _ = geometry.split(state)
-    assert np.array_equal(np.nonzero(phi)[0], np.nonzero(geometry.panel == 0)[0])
-    assert np.all(phi[geometry.panel == 0] == 1.0)
-    for _ in range(100):  # contact lost: the open lobe is still a pressurised volume
-        state = geometry.step(state, q, free, area, 60e3, 5e-5)
-    assert np.all(geometry.split(state)[0][geometry.panel == 0] == 1.0)
+    assert np.array_equal(np.nonzero(phi)[0], np.nonzero(corner)[0])
+    assert np.all(phi[corner] == 1.0)
+    for _ in range(100):  # the obstacle gone: the open lobe is still a pressurised volume
+        state = geometry.step(state, q, free, 60e3, 5e-5)
+    assert np.all(geometry.split(state)[0][corner] == 1.0)
+    assert np.array_equal(geometry.held(state), held)
     # The fabric draws an open lobe shut as its face edge reaches the strap length.
     full = np.concatenate([np.ones(geometry.n), np.zeros(geometry.n)])
     depths = [geometry.volume_m3(full, np.full(layout.n_panels, d))
@@ -114,39 +114,52 @@ def test_a_lobe_opens_only_where_its_edge_panel_touches_and_stays_open():
     assert depths[0] > depths[1] > depths[2] == 0.0
 
 
-def _overlap_m2(layout: BagLayout, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
-    """Area of each panel face that the rectangle [x0, x1] × [y0, y1] covers, m²."""
-    c = layout.panel_centres_m()
-    hw, hh = 0.5 * layout.panel_width_m, 0.5 * layout.panel_height_m
-    dx = np.clip(np.minimum(c[:, 0] + hw, x1) - np.maximum(c[:, 0] - hw, x0), 0.0, None)
-    dy = np.clip(np.minimum(c[:, 1] + hh, y1) - np.maximum(c[:, 1] - hh, y0), 0.0, None)
-    return dx * dy
+@pytest.mark.parametrize(("rows", "cols"), [(1, 1), (3, 4), (10, 13), (20, 26)])
+def test_edge_samples_are_evenly_spaced_on_every_segment(rows, cols):
+    """The points at which the cover of the edge is tested lie on the footprint's boundary,
+    at most EDGE_SAMPLE_SPACING_M apart, evenly over each segment."""
+    from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M
+
+    layout = BagLayout(rows=rows, cols=cols)
+    geometry = SpillGeometry.of(layout, 0.25)
+    x, y = np.abs(geometry.sample_xy_m).T
+    on_x = np.isclose(x, 0.5 * layout.width_m, rtol=0, atol=1e-12)
+    on_y = np.isclose(y, 0.5 * layout.height_m, rtol=0, atol=1e-12)
+    assert np.all(on_x | on_y)
+    counts = np.bincount(geometry.sample_segment, minlength=geometry.n)
+    assert np.all(geometry.edge_m / counts <= EDGE_SAMPLE_SPACING_M + 1e-12)
+    assert np.all(geometry.edge_m / (counts + 1) < EDGE_SAMPLE_SPACING_M)
 
 
 @pytest.mark.parametrize(("rows", "cols"), [(4, 5), (8, 10), (13, 17)])
-def test_lobes_open_along_the_covered_edge_whatever_the_grid(rows, cols):
+def test_lobes_open_along_the_held_edge_whatever_the_grid(rows, cols):
     """A body over a corner of the face, past the footprint's edge: the lobes open along the
-    stretch of edge it covers, so at one depth they hold g(q) × that length on every grid
-    (a coarse edge panel touched at one end does not open its whole edge)."""
+    stretch of edge it holds, so at one depth they hold g(q) × that length on every grid
+    (a coarse edge panel held at one end does not open its whole edge), to the sampling."""
+    from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M
+
     layout = BagLayout(rows=rows, cols=cols, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25)
     w, h = layout.width_m, layout.height_m
     x1, y1 = -0.5 * w + 0.27 * w, -0.5 * h + 0.61 * h  # cuts through panels of every grid
-    blocked = _overlap_m2(layout, -w, x1, -h, y1)
+    xy = geometry.sample_xy_m
+    held = (xy[:, 0] <= x1) & (xy[:, 1] <= y1)
     q = np.full(layout.n_panels, 0.05)
     state = np.zeros(geometry.state_size)
     for _ in range(400):  # 20 ms at 60 kPa: every lobe that may open is at its cap
-        state = geometry.step(state, q, blocked, layout.panel_area_m2, 60e3, 5e-5)
+        state = geometry.step(state, q, held, 60e3, 5e-5)
     covered_edge_m = (x1 + 0.5 * w) + (y1 + 0.5 * h)
-    expected = lobe_area_m2_per_m(np.array([0.05]), L)[0] * covered_edge_m
-    assert geometry.volume_m3(state, q) == pytest.approx(expected, rel=1e-9)
+    g = lobe_area_m2_per_m(np.array([0.05]), L)[0]
+    # Each of the two cut segments may be off by half a sample spacing.
+    assert geometry.volume_m3(state, q) == pytest.approx(g * covered_edge_m,
+                                                          abs=g * EDGE_SAMPLE_SPACING_M)
 
 
 def test_spill_off_leaves_the_lobes_shut():
     layout = BagLayout(rows=2, cols=2, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25, enabled=False)
-    state = geometry.step(np.zeros(geometry.state_size), np.full(4, 0.05), np.ones(4),
-                          layout.panel_area_m2, 60e3, 5e-5)
+    state = geometry.step(np.zeros(geometry.state_size), np.full(4, 0.05),
+                          np.ones(geometry.n_samples, dtype=bool), 60e3, 5e-5)
     assert not state.any()
 
 
@@ -254,3 +267,34 @@ def test_a_face_on_a_ball_wraps_it_more_as_the_pressure_rises(soft_ball):
     assert high["gauge_pa"].max() > 5.0 * low["gauge_pa"].max()
     assert high["area_m2"].max() > 1.5 * low["area_m2"].max()
     assert high["touching"].max() > low["touching"].max()
+
+
+def test_a_plate_over_part_of_the_face_holds_the_edge_it_covers():
+    """The rigid plate moved sideways so that its edge crosses the bag's face: the edge points
+    it holds back (a ray along the deployment axis meets it within the strap length) are
+    exactly those in front of it, found by Drake's signed-distance query on the plate."""
+    from pydrake.systems.analysis import Simulator
+
+    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+
+    edge_y_m = 0.0237  # world y of the plate's edge, between sample points
+    shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {0.2 + edge_y_m}, 0.9]")
+    scenario = load_scenario(FREE, [shifted, "duration_s=0.03"])
+    built = build_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, built.plant, built.bag, scenario.airbag.fire_time_s,
+                              scenario.duration_s)
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
+    root = simulator.get_context()
+    state = spill.GetOutputPort("state").Eval(spill.GetMyContextFromRoot(root))
+    geometry = built.bag.spill
+    X_WM = built.plant.CalcRelativeTransform(built.plant.GetMyContextFromRoot(root),
+                                             built.plant.world_frame(), built.bag.module_frame)
+    xy = geometry.sample_xy_m
+    y_W = X_WM.multiply(np.column_stack([xy, np.zeros(len(xy))]).T)[1]
+    in_front = y_W > edge_y_m
+    assert 0 < in_front.sum() < len(in_front)
+    assert np.array_equal(geometry.held(state), in_front)
+    phi, _ = geometry.split(state)
+    assert np.all(phi <= geometry.cap(state)) and phi.max() > 0.0

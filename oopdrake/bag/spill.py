@@ -17,15 +17,18 @@ The strap length thus sets how far a blocked bag spreads round the occupant, and
 volume and the pressure.
 
 One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, c]:
-V = Σ l·φ·g(q). The cap c is the largest share of the edge panel's face an obstacle has
-covered so far (its contact patch over the face): a lobe forms only along the stretch of
-edge that the obstacle holds back, so a body touching the corner of a coarse edge panel opens
-a short lobe, not the panel's whole edge, and the spilled volume does not depend on how finely
-the face is cut. Its pressure loads are those of the volume it encloses (virtual work), so the
-gas energy balance holds: Δp·l·g(q) on φ, and Δp·l·φ·g'(q) on the edge panel's travel, which
-the edge panel's contact carries into the obstacle. The lobe's moving fabric is its side-wall
-strip, μ·l·L, swinging out over L/2. A free bag never spills: a lobe opens only where its edge
-panel touches something, and the cap, once reached, stays (an open lobe is a pressurised volume
+V = Σ l·φ·g(q). The cap c is the share of the segment's edge that an obstacle holds back: the
+edge is tested at points 2 mm apart along the footprint edge, at the face (its edge panel's
+depth q), and a point is held once a ray from it along the deployment axis meets an obstacle
+within the strap length (the fabric there cannot reach its strap: its side wall is slack).
+A lobe thus forms along the stretch of edge in front of the obstacle, whatever the panel grid:
+a coarse edge panel touched at one end does not open its whole edge, and a body that holds the
+edge beyond where a coarse panel first touches it opens the lobe there too. Its pressure
+loads are those of the volume it encloses (virtual work), so the gas energy balance holds:
+Δp·l·g(q) on φ, and Δp·l·φ·g'(q) on the edge panel's travel, which the edge panel's contact
+carries into the obstacle. The lobe's moving fabric is its side-wall
+strip, μ·l·L, swinging out over L/2. A free bag never spills: an edge is tested only while its
+edge panel touches something, and a held point stays held (an open lobe is a pressurised volume
 until the fabric draws it shut, q → L, whether or not the obstacle still holds it); the calibrated
 form, the 3.44 L column, holds until the bag meets an obstacle. Assumptions and their reasons
 are in ``models/README.md`` (section "Airbag: side-wall spill").
@@ -37,9 +40,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem
 
 from oopdrake.bag.layout import BagLayout
+
+#: Spacing of the points along the footprint edge at which coverage is tested, m (assumption:
+#: 2 mm, a tenth of the smallest body radius the bag meets; independent of the panel grid).
+EDGE_SAMPLE_SPACING_M = 0.002
+#: A ray from an edge point is held when it comes this close to an obstacle, m; sphere tracing
+#: gives up after so many steps (a grazing ray), counting the point as free.
+RAY_HIT_TOLERANCE_M = 0.5e-3
+RAY_MAX_STEPS = 24
 
 
 def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
@@ -80,6 +94,10 @@ class SpillGeometry:
     strap_length_m: float
     #: Number of panels of the layout (the length of a per-panel vector).
     n_panels: int
+    #: Points along the footprint edge (S, 2), m in the module x–y plane, at which an
+    #: obstacle's cover of the edge is tested, and the segment each belongs to (S).
+    sample_xy_m: np.ndarray
+    sample_segment: np.ndarray
     #: Whether lobes may open at all (False keeps the plain column).
     enabled: bool = True
 
@@ -87,9 +105,24 @@ class SpillGeometry:
     def of(cls, layout: BagLayout, areal_density_kg_per_m2: float,
            enabled: bool = True) -> SpillGeometry:
         """The segments of a layout's footprint boundary."""
-        panel, edge, _ = layout.boundary_segments()
+        panel, edge, normal = layout.boundary_segments()
         mass = areal_density_kg_per_m2 * edge * layout.strap_length_m
-        return cls(panel, edge, mass, layout.strap_length_m, layout.n_panels, enabled)
+        half = 0.5 * np.array([layout.panel_width_m, layout.panel_height_m])
+        mid = layout.panel_centres_m()[panel] + normal * half
+        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+        xy, seg = [], []
+        for k in range(len(panel)):
+            m = max(1, math.ceil(edge[k] / EDGE_SAMPLE_SPACING_M - 1e-9))
+            s = ((np.arange(m) + 0.5) / m - 0.5) * edge[k]
+            xy.append(mid[k] + s[:, None] * tangent[k])
+            seg.append(np.full(m, k))
+        return cls(panel, edge, mass, layout.strap_length_m, layout.n_panels,
+                   np.concatenate(xy), np.concatenate(seg), enabled)
+
+    def sample_share(self, inside: np.ndarray) -> np.ndarray:
+        """Share of each segment's sample points flagged in ``inside`` (S), –."""
+        hits = np.bincount(self.sample_segment, weights=inside.astype(float), minlength=self.n)
+        return hits / np.bincount(self.sample_segment, minlength=self.n)
 
     @property
     def n(self) -> int:
@@ -97,9 +130,15 @@ class SpillGeometry:
         return len(self.panel)
 
     @property
+    def n_samples(self) -> int:
+        """Number of edge sample points."""
+        return len(self.sample_segment)
+
+    @property
     def state_size(self) -> int:
-        """Length of the state vector: opening φ, its rate and its cap c per segment."""
-        return 3 * self.n
+        """Length of the state vector: opening φ, its rate and its cap c per segment, then
+        whether each edge sample point has been held back (0 or 1)."""
+        return 3 * self.n + self.n_samples
 
     def split(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The state vector's opening φ (–) and its rate (1/s) per segment."""
@@ -107,7 +146,11 @@ class SpillGeometry:
 
     def cap(self, state: np.ndarray) -> np.ndarray:
         """The largest opening each lobe may reach, c ∈ [0, 1] (see the module docstring)."""
-        return state[2 * self.n:]
+        return state[2 * self.n: 3 * self.n]
+
+    def held(self, state: np.ndarray) -> np.ndarray:
+        """Whether each edge sample point has been held back by an obstacle (S, bool)."""
+        return state[3 * self.n:] > 0.5
 
     def _g(self, q_m: np.ndarray) -> np.ndarray:
         return lobe_area_m2_per_m(q_m[self.panel], self.strap_length_m)
@@ -144,16 +187,18 @@ class SpillGeometry:
         np.add.at(out, self.panel, self.edge_m * phi * self._dg(q_m))
         return out
 
-    def step(self, state: np.ndarray, q_m: np.ndarray, blocked_m2: np.ndarray,
-             panel_area_m2: float, gauge_pa: float, dt_s: float) -> np.ndarray:
+    def step(self, state: np.ndarray, q_m: np.ndarray, held_now: np.ndarray,
+             gauge_pa: float, dt_s: float) -> np.ndarray:
         """The state one period on (semi-implicit Euler, inelastic at shut and at the cap).
 
-        ``blocked_m2``: contact patch area on each panel face, m²; over ``panel_area_m2`` it
-        is the share of the edge panel an obstacle covers, which raises the cap.
+        ``held_now``: the edge sample points an obstacle holds back now (S, bool); once held a
+        point stays held, and the share of its segment's points held is the cap.
         """
         phi, rate = self.split(state)
-        covered = np.clip(blocked_m2[self.panel] / panel_area_m2, 0.0, 1.0)
-        cap = np.maximum(self.cap(state), covered) if self.enabled else self.cap(state)
+        held = self.held(state)
+        if self.enabled:
+            held = held | np.asarray(held_now, dtype=bool)
+        cap = self.sample_share(held)
         gate = cap > 0.0
         # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
         inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
@@ -161,23 +206,33 @@ class SpillGeometry:
         rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
         phi_next = phi + dt_s * rate
         stopped = (phi_next >= cap) | (phi_next <= 0.0)
-        return np.concatenate([np.clip(phi_next, 0.0, cap), np.where(stopped, 0.0, rate), cap])
+        return np.concatenate([np.clip(phi_next, 0.0, cap), np.where(stopped, 0.0, rate), cap,
+                               held.astype(float)])
 
 
 class SideWallSpill(LeafSystem):
     """The lobes' state, advanced once per plant step (see the module docstring).
 
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``blocked_per_panel_m2`` (n,
-    contact patch area on each panel face). Output: ``state`` (3·segments: openings φ,
-    their rates 1/s, their caps) for :class:`oopdrake.bag.membrane.BagGeometry` and
-    :class:`oopdrake.bag.membrane.MembraneLoad`.
+    contact patch area on each panel face), ``geometry_query`` (the scene graph's query
+    object). Output: ``state`` (per segment the opening φ, its rate 1/s and its cap, then
+    per edge point whether it is held: :attr:`SpillGeometry.state_size`) for
+    :class:`oopdrake.bag.membrane.BagGeometry` and :class:`oopdrake.bag.membrane.MembraneLoad`.
+
+    ``X_WM``: the module frame in the world (fixed). While an edge panel touches something,
+    its edge is tested at points ``EDGE_SAMPLE_SPACING_M`` apart along the footprint edge, at
+    the face (depth q): a point is held once a ray from it along the deployment axis meets an
+    obstacle (any geometry but ``ignored_geometry_ids``, the bag's panels and its mount)
+    within the strap length.
     """
 
-    def __init__(self, geometry: SpillGeometry, panel_area_m2: float,
+    def __init__(self, geometry: SpillGeometry, X_WM: RigidTransform, ignored_geometry_ids,
                  ambient_pressure_pa: float, period_s: float) -> None:
         super().__init__()
         self.geometry = geometry
-        self._panel_area = panel_area_m2
+        self._X_WM = X_WM
+        self._axis = X_WM.rotation().col(2).copy()
+        self._ignored = set(ignored_geometry_ids)
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
@@ -186,13 +241,49 @@ class SideWallSpill(LeafSystem):
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._panels = self.DeclareVectorInputPort("panel_state", 2 * n_panels)
         self._blocked = self.DeclareVectorInputPort("blocked_per_panel_m2", n_panels)
+        self._query = self.DeclareAbstractInputPort("geometry_query",
+                                                    AbstractValue.Make(QueryObject()))
         self.DeclareStateOutputPort("state", self._index)
+
+    def held_now(self, context: Context, q_m: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """The edge sample points an obstacle holds back now (S, bool; see the class)."""
+        g = self.geometry
+        held_now = np.zeros(g.n_samples, dtype=bool)
+        touching = self._blocked.Eval(context)[g.panel] > 0.0
+        tested = np.flatnonzero(touching[g.sample_segment] & ~held)
+        if not g.enabled or len(tested) == 0:
+            return held_now
+        query = self._query.Eval(context)
+        q = q_m[g.panel[g.sample_segment[tested]]]
+        starts = self._X_WM.multiply(np.column_stack([g.sample_xy_m[tested], q]).T).T
+        for s, p_W, reach in zip(tested, starts, g.strap_length_m - q, strict=True):
+            held_now[s] = self._ray_hits(query, p_W, reach)
+        return held_now
+
+    def _ray_hits(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> bool:
+        """Whether the ray from p_W along the deployment axis meets an obstacle within
+        ``reach_m`` (sphere tracing on the obstacles' signed distance)."""
+        t = 0.0
+        for _ in range(RAY_MAX_STEPS):
+            found = [r.distance for r in
+                     query.ComputeSignedDistanceToPoint(p_W + t * self._axis,
+                                                        reach_m - t + RAY_HIT_TOLERANCE_M)
+                     if r.id_G not in self._ignored]
+            if not found:
+                return False
+            d = min(found)
+            if d <= RAY_HIT_TOLERANCE_M:
+                return True
+            t += d
+            if t > reach_m:
+                return False
+        return False
 
     def _update(self, context: Context, discrete_state) -> EventStatus:
         x = context.get_discrete_state(self._index).get_value()
         q = self._panels.Eval(context)[: self.geometry.n_panels]
         gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
-        x_next = self.geometry.step(x, q, self._blocked.Eval(context), self._panel_area, gauge,
-                                    self._period)
+        held_now = self.held_now(context, q, self.geometry.held(x))
+        x_next = self.geometry.step(x, q, held_now, gauge, self._period)
         discrete_state.get_mutable_vector(self._index).SetFromVector(x_next)
         return EventStatus.Succeeded()
