@@ -71,6 +71,55 @@ def test_minimax_optimum_of_two_configurations_with_a_range_constraint():
     assert all(p["d"] > 0 for p in best.desirabilities)
 
 
+def test_a_goal_judges_only_its_configurations():
+    """The occupant's bowl y (centred at A = -0.5) exists only with an occupant, the bag's
+    deployment t = A only in the empty seat, where it must reach 0.2: each goal is fitted and
+    judged only where it applies, and the optimum is the deployment limit, A = 0.2."""
+    table = face_centered_ccd(FACTORS)
+    a, b, c = (table[f"{k}_coded"].to_numpy() for k in "ABC")
+    nan = np.full_like(a, np.nan)
+    runs = _runs(table, occupied={"y": (a + 0.5) ** 2 + b**2 + c**2, "t": nan},
+                 empty={"y": nan, "t": a})
+    goals = [Goal("y", "minimize", configurations=("occupied",)),
+             Goal("t", "maximize", low=0.1, high=0.2, configurations=("empty",))]
+    best = optimize(runs, FACTORS, goals, "face_centered_ccd")
+    assert float(FACTORS[0].to_coded(best.levels["A"])) == pytest.approx(0.2, abs=2e-3)
+    assert set(best.predicted["occupied"]) == {"y"} and set(best.predicted["empty"]) == {"t"}
+    assert best.predicted["occupied"]["y"] == pytest.approx(0.7**2, abs=1e-4)
+    with pytest.raises(UserError, match="not in the batch"):
+        optimize(runs, FACTORS, [Goal("y", "minimize", configurations=("rear",))],
+                 "face_centered_ccd")
+
+
+def test_a_log_transformed_goal_fits_an_exponential_surface_exactly():
+    """y = exp(quadratic) over the CCD: its log is the quadratic, recovered exactly, so the
+    optimum, its prediction and its interval (transformed back) are exact; the untransformed
+    quadratic cannot fit it and misplaces the optimum's value."""
+    table = face_centered_ccd(FACTORS)
+    a, b, c = (table[f"{k}_coded"].to_numpy() for k in "ABC")
+
+    def exponent(a, b, c):
+        return 1.0 + 2.0 * (a - 0.3) ** 2 + 1.5 * (b + 0.2) ** 2 + 0.5 * c + 0.8 * a * b
+
+    runs = _runs(table, occupied={"y": np.exp(exponent(a, b, c))})
+    best = optimize(runs, FACTORS, [Goal("y", "minimize", transform="ln")], "face_centered_ccd")
+    coded = np.array([float(f.to_coded(best.levels[f.key])) for f in FACTORS])
+    from scipy.optimize import minimize
+
+    exact = minimize(lambda x: exponent(*x), [0.0, 0.0, 0.0],
+                     bounds=[(-1, 1)] * 3, method="L-BFGS-B", tol=1e-14).x
+    np.testing.assert_allclose(coded, exact, atol=2e-3)
+    y_star = float(np.exp(exponent(*coded)))
+    assert best.predicted["occupied"]["y"] == pytest.approx(y_star, rel=1e-9)
+    low, high = best.interval["occupied"]["y"]
+    assert low == pytest.approx(y_star, rel=1e-6) and high == pytest.approx(y_star, rel=1e-6)
+    plain = optimize(runs, FACTORS, [Goal("y", "minimize")], "face_centered_ccd")
+    assert abs(plain.predicted["occupied"]["y"] / y_star - 1.0) > 0.05
+    runs.loc[0, "y"] = 0.0
+    with pytest.raises(UserError, match="transform ln needs values > 0"):
+        optimize(runs, FACTORS, [Goal("y", "minimize", transform="ln")], "face_centered_ccd")
+
+
 def test_prediction_interval_matches_the_textbook_formula():
     """PI = ŷ ± t(0.975, n − p) · s · √(1 + x'(X'X)⁻¹x) for a linear model on the CCD."""
     from scipy import stats
@@ -99,6 +148,10 @@ def test_goal_file_errors_name_the_entry(tmp_path):
                         ([{"response": "y", "goal": "minimize", "weight": 0}], "weight"),
                         ([{"response": "y", "goal": "minimize", "over": "all"}], "over"),
                         ([{"response": "y", "goal": "minimize", "limit": 1}], "unknown key"),
+                        ([{"response": "y", "goal": "minimize", "transform": "log10"}],
+                         r"goals\[0\]\.transform"),
+                        ([{"response": "y", "goal": "minimize", "configurations": "a"}],
+                         r"goals\[0\]\.configurations"),
                         ({"response": "y"}, "expected a list")):
         with pytest.raises(UserError, match=needle):
             parse_goals(path, raw)
@@ -150,3 +203,19 @@ def test_optimize_command_confirms_the_optimum_by_simulation(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(bad) in err and "'peak_pressure'" in err
     assert "Traceback" not in err and len(list((out / "runs").rglob("summary.json"))) >= 9
+
+
+def test_a_goal_on_an_unknown_configuration_is_refused_when_the_design_loads(tmp_path):
+    from oopdrake.doe.design import load_design
+
+    design = tmp_path / "d.yaml"
+    design.write_text(
+        "design: face_centered_ccd\n"
+        "factors:\n"
+        "  A: {field: airbag.mass_flow_scale, low: 1.4, high: 9.0}\n"
+        f"configurations: [{ROOT / 'scenarios' / 'free_deployment.yaml'}]\n"
+        "goals:\n"
+        "  - {response: bag_peak_pressure_pa, goal: minimize, configurations: [empty]}\n")
+    with pytest.raises(UserError, match=r"d\.yaml: goals\[0\]\.configurations: empty .*"
+                                        "allowed: free_deployment"):
+        load_design(design)

@@ -166,10 +166,10 @@ def run_optimize(args: argparse.Namespace) -> int:
     levels = ", ".join(f"{k} = {v:.4g}" for k, v in best.levels.items())
     print(f"optimum: {levels} (desirability {best.objective:.3f})")
     for config, entry in configurations.items():
-        for response in responses:
+        for response, predicted in entry["predicted"].items():
             band = entry["interval"].get(response)
             text = "n/a" if band is None else f"{band[0]:.4g} … {band[1]:.4g}"
-            print(f"  {config} {response}: predicted {entry['predicted'][response]:.4g} "
+            print(f"  {config} {response}: predicted {predicted:.4g} "
                   f"[{text}], simulated {entry['simulated'].get(response, float('nan')):.4g}")
     for line in outside:
         print(f"  flagged {line}")

@@ -533,6 +533,13 @@ def load_design(
             "scenario file paths"
         )
     configurations = [_resolve_configuration(path, i, c) for i, c in enumerate(raw_configs)]
+    goals = parse_goals(path, data.get("goals"))
+    names = [Path(c).stem for c in configurations]
+    for i, goal in enumerate(goals):
+        unknown = [c for c in goal.configurations or () if c not in names]
+        if unknown:
+            raise UserError(f"{path}: goals[{i}].configurations: {', '.join(unknown)} is not a "
+                            f"configuration of this design; allowed: {', '.join(names) or 'none'}")
     design = Design(
         path=path,
         design=design_type,
@@ -541,7 +548,7 @@ def load_design(
         seed=seed,
         configurations=configurations,
         points=points,
-        goals=parse_goals(path, data.get("goals")),
+        goals=goals,
     )
     try:
         design.points_table()

@@ -5,7 +5,8 @@ configurations of the batch combine::
 
     goals:
       - {response: max_iarv_pct, goal: minimize, over: worst}
-      - {response: bag_in_place_fraction_35ms, goal: maximize, low: 0.90, high: 0.95, over: each}
+      - {response: bag_in_place_fraction_35ms, goal: maximize, low: 0.90, high: 0.95, over: each,
+         configurations: [vehicle_empty_seat]}
 
 ``goal``: ``minimize`` / ``maximize`` (``low`` … ``high`` is the ramp from desirable to not; by
 default the range the batch's runs span), ``target`` (``target`` with ``low`` and ``high`` the
@@ -14,11 +15,18 @@ default 1) bends the ramp (Derringer & Suich 1980: d = ((U − y) / (U − L))^w
 minimum), ``importance`` (1–5, default 3) weights the goal in the overall desirability
 D = (Π dᵢ^rᵢ)^(1/Σrᵢ). ``over``: ``worst`` judges the worst configuration (the largest value
 for a minimum, the smallest for a maximum, the one farthest out for a range or target),
-``each`` makes one desirability per configuration. No Drake here.
+``each`` makes one desirability per configuration. ``configurations`` (a list of configuration
+names, the scenario files' stems; default all) limits a goal to some configurations: the bag's
+deployment in the empty vehicle, say, while the injury goal judges the occupants.
+``transform: ln`` fits the natural log of the response (Design-Expert's "Natural Log"
+transform): a response that spans orders of magnitude over the design, or must stay positive,
+such as a %IARV, is then modelled multiplicatively; predictions and prediction intervals are
+transformed back. No Drake here.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,11 +38,13 @@ import numpy as np
 from oopdrake.errors import UserError
 from oopdrake.yamltext import finite_number
 
-__all__ = ["GOALS", "Goal", "desirability", "overall_desirability", "parse_goals"]
+__all__ = ["GOALS", "TRANSFORMS", "Goal", "desirability", "overall_desirability", "parse_goals"]
 
 GOALS = ("minimize", "maximize", "target", "in_range")
+TRANSFORMS = ("none", "ln")
 _OVER = ("worst", "each")
-_KEYS = ("response", "goal", "low", "high", "target", "weight", "importance", "over")
+_KEYS = ("response", "goal", "low", "high", "target", "weight", "importance", "over",
+         "configurations", "transform")
 
 
 @dataclass(frozen=True)
@@ -49,16 +59,26 @@ class Goal:
     weight: float = 1.0
     importance: int = 3
     over: str = "worst"
+    #: Names of the configurations the goal judges (None: all of the batch's).
+    configurations: tuple[str, ...] | None = None
+    #: ``none`` or ``ln``: the response is fitted as is or as its natural log.
+    transform: str = "none"
 
     def with_limits(self, low: float, high: float) -> Goal:
         """A copy whose missing limits are ``low`` / ``high``."""
-        return Goal(self.response, self.goal, self.low if self.low is not None else low,
-                    self.high if self.high is not None else high, self.target, self.weight,
-                    self.importance, self.over)
+        return dataclasses.replace(self, low=self.low if self.low is not None else low,
+                                   high=self.high if self.high is not None else high)
+
+    def applies_to(self, config: str) -> bool:
+        """Whether the goal judges configuration ``config``."""
+        return self.configurations is None or config in self.configurations
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
-        return dict(self.__dict__)
+        out = dict(self.__dict__)
+        if self.configurations is not None:
+            out["configurations"] = list(self.configurations)
+        return out
 
 
 def desirability(goal: Goal, y: Any) -> Any:
@@ -142,6 +162,18 @@ def parse_goals(path: Path, raw: Any) -> list[Goal]:
         if isinstance(importance, bool) or importance not in (1, 2, 3, 4, 5):
             raise UserError(f"{path}: {where}.importance = {importance!r} must be 1, 2, 3, 4 "
                             "or 5")
+        configurations = entry.get("configurations")
+        if configurations is not None and not (
+                isinstance(configurations, list) and configurations
+                and all(isinstance(c, str) and c.strip() for c in configurations)):
+            raise UserError(f"{path}: {where}.configurations must be a non-empty list of "
+                            "configuration names (the scenario files' stems)")
+        transform = entry.get("transform", "none")
+        if transform not in TRANSFORMS:
+            raise UserError(f"{path}: {where}.transform = {transform!r}; allowed: "
+                            f"{', '.join(TRANSFORMS)}")
         goals.append(Goal(response.strip(), goal, limits.get("low"), limits.get("high"),
-                          limits.get("target"), weight, int(importance), over))
+                          limits.get("target"), weight, int(importance), over,
+                          None if configurations is None
+                          else tuple(c.strip() for c in configurations), transform))
     return goals
