@@ -26,6 +26,7 @@ from oopdrake.bag.layout import (
     BagLayout,
 )
 from oopdrake.bag.membrane import PanelContact
+from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M
 from oopdrake.errors import UserError
 from oopdrake.yamltext import as_number
 from oopdrake.yamltext import load as load_yaml
@@ -131,6 +132,9 @@ class AirbagConfig:
     # spreads them sideways between the mount and the obstacle (at most (L − q)/2 wide, q the
     # face edge's depth; oopdrake.bag.spill); "none" keeps the plain column of panels.
     spill: str = chosen("side_walls", "side_walls", "none")
+    # Spacing of the points along the footprint edge at which the spill tests whether an
+    # obstacle holds the edge back, m (its own resolution, independent of the panel grid).
+    spill_edge_spacing_m: float = ranged(EDGE_SAMPLE_SPACING_M, 1e-4, 0.05)
 
 
 @dataclass

@@ -142,7 +142,8 @@ def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
     bag = add_bag(plant, scene_graph, bag_layout(scenario), mount,
                   pose_to_transform(scenario.airbag.module_pose),
                   MembraneProperties(face_tension_radius_m=scenario.airbag.face_tension_radius_m,
-                                     side_wall_spill=scenario.airbag.spill == "side_walls"),
+                                     side_wall_spill=scenario.airbag.spill == "side_walls",
+                                     spill_edge_spacing_m=scenario.airbag.spill_edge_spacing_m),
                   PanelContact(hydroelastic_modulus_pa=scenario.airbag.panel_hydroelastic_modulus_pa,
                                rigid=scenario.airbag.panel_contact == "rigid"))
     # The occupant, at its pose, free under gravity.

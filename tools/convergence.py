@@ -28,6 +28,10 @@ STEPS = (2e-4, 1e-4, 5e-5, 2.5e-5)
 DEFAULT_STEP = 5e-5
 GRIDS = ((3, 4), (6, 8), (10, 13), (12, 16), (14, 18), (20, 26))
 DEFAULT_GRID = (10, 13)
+#: The side-wall spill's own resolution: the spacing of the points along the footprint edge at
+#: which it tests whether an obstacle holds the edge, m (finest last).
+EDGE_SPACINGS = (4e-3, 2e-3, 1e-3)
+DEFAULT_EDGE_SPACING = 2e-3
 #: metric → tolerance of the default settings against the finest (issue 7).
 TOLERANCES = {
     "thorax_deflection_mm": 0.05, "peak_rib_deflection_mm": 0.05,
@@ -35,8 +39,9 @@ TOLERANCES = {
     "upper_neck_compression_n": 0.05, "lower_neck_tension_n": 0.05,
     "lower_neck_compression_n": 0.05, "vc_mps": 0.05, "hic15": 0.10, "hic36": 0.10,
     "bag_peak_pressure_pa": 0.05,
-    # The side-wall spill's own resolution: one lobe per boundary panel edge, so its volume
-    # converges with the grid (and with the step, which advances the lobes).
+    # The side-wall spill: one lobe per boundary panel edge, opened along the edge points an
+    # obstacle holds, so its volume converges with the grid, the edge spacing and the step
+    # (which advances the lobes).
     "bag_peak_spill_volume_m3": 0.05,
 }
 
@@ -55,18 +60,16 @@ PANEL_GRID_NOTE = (
     "the friction cone and none after venting, and the runs are 2.5–5 times faster.\n\n"
     "The panel-grid error is first order on coarse grids: a panel is either blocked or "
     "free, so the occupant's outline on the bag face is resolved to one panel. Since the "
-    "side-wall spill (issue 16) the outline also decides how far the lobes open: a lobe "
-    "opens along the share of its edge panel that the obstacle covers (before, any touch "
-    "opened the panel's whole edge: at 10 × 13 all 46 of the SID-IIs' segments opened, "
-    "2.84 L against 2.29 L at 20 × 26, and her peak rib deflection was 24.8 % off). Now her "
-    "peak rib deflection is 6.1 % over the 20 × 26 value (3.7 points of the IARV), its rate "
-    "7.3 %, her VC 14.8 % and the lobes 5.5 %; at 14 × 18 her ribs are within 2.8 % and her "
-    "VC 6.4 %. The 3yo fails at 10 × 13 on its neck tensions (19.7 / 22.9 %, 3.1 / 3.8 IARV "
-    "points), HIC (24.7 % of 2.2) and its lobes (14.9 %); its deflection rate is at 5.0 % "
-    "(5.5 points), and at 14 × 18 its neck tensions are still 11.6 / 13.5 % off. The 6yo "
-    "passes. A coarse edge panel covered over part of its face still decides the lobe on a "
-    "patch of flesh that a finer panel resolves (14 × 18 costs 2.7 times 10 × 13 for the "
-    "SID-IIs). In the time step only the SID-IIs' neck tensions fail, at 2.8 N and 0 N "
+    "side-wall spill (issue 16) the bag's outline on the occupant also decides where the "
+    "lobes open. First a lobe opened along the whole edge of a touched edge panel (at "
+    "10 × 13 all 46 of the SID-IIs' segments, 2.84 L against 2.29 L at 20 × 26: her peak "
+    "rib deflection 24.8 % off), then along the contact patch's share of the edge panel "
+    "(which converged from below: the 3yo's lobes 14.9 % short at 10 × 13, its neck "
+    "tensions 19.7 / 22.9 % off). Now a lobe opens along the stretch of edge in front of "
+    "the obstacle, tested at points 2 mm apart whatever the grid (hand runs: the 3yo's "
+    "neck tensions 4.9 / 5.0 % off at 10 × 13, its lobes 1.5 %; 1 / 2 / 4 mm between the "
+    "points within 0.6 %). In the time step the previous version failed only on the "
+    "SID-IIs' neck tensions, at 2.8 N and 0 N "
     "(0.04–0.05 IARV points). The neck tensions also "
     "depend on the flesh modulus, an assumption (earlier 6yo trial: upper neck 79, 123, 155 N "
     "with all the dummy's moduli ×1, ×2, ×4).\n\n"
@@ -78,16 +81,19 @@ PANEL_GRID_NOTE = (
     "above 960 kPa gauge for every strap length of the study.")
 
 
-def run(config: str, dt: float, panels: tuple[int, int], extra: tuple[str, ...] = ()) -> dict:
-    """Metrics of one variant (``extra``: further scenario overrides)."""
+def run(config: str, dt: float, panels: tuple[int, int], spacing: float = DEFAULT_EDGE_SPACING,
+        extra: tuple[str, ...] = ()) -> dict:
+    """Metrics of one variant (``spacing``: the spill's edge points, m; ``extra``: further
+    scenario overrides)."""
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
     overrides = [f"time_step_s={dt}", f"airbag.panel_rows={panels[0]}",
-                 f"airbag.panel_cols={panels[1]}", *extra]
+                 f"airbag.panel_cols={panels[1]}", f"airbag.spill_edge_spacing_m={spacing}",
+                 *extra]
     result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml", overrides))
-    return {"config": config, "dt": dt, "panels": panels, "status": result.status,
-            **result.metrics}
+    return {"config": config, "dt": dt, "panels": panels, "spacing": spacing,
+            "status": result.status, **result.metrics}
 
 
 def relative(a: float, ref: float) -> float:
@@ -154,8 +160,11 @@ def main() -> int:
                         help="scenario override for every variant (repeatable)")
     args = parser.parse_args()
     extra = tuple(args.set)
-    jobs = [(c, dt, DEFAULT_GRID) for c in CONFIGS for dt in STEPS]
-    jobs += [(c, DEFAULT_STEP, g) for c in CONFIGS for g in GRIDS if g != DEFAULT_GRID]
+    jobs = [(c, dt, DEFAULT_GRID, DEFAULT_EDGE_SPACING) for c in CONFIGS for dt in STEPS]
+    jobs += [(c, DEFAULT_STEP, g, DEFAULT_EDGE_SPACING) for c in CONFIGS for g in GRIDS
+             if g != DEFAULT_GRID]
+    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, e) for c in CONFIGS for e in EDGE_SPACINGS
+             if e != DEFAULT_EDGE_SPACING]
     # Longest first, so the pool does not end on one slow run.
     jobs.sort(key=lambda j: -(j[2][0] * j[2][1]) / j[1])
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -173,11 +182,13 @@ def main() -> int:
              "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
-    verdict_dt, verdict_grid, worst = True, True, {}
+    verdict_dt, verdict_grid, verdict_edge, worst = True, True, True, {}
     for config in CONFIGS:
         mine = [r for r in rows if r["config"] == config]
-        by_dt = [r for r in mine if r["panels"] == DEFAULT_GRID]
-        by_grid = [r for r in mine if r["dt"] == DEFAULT_STEP]
+        plain = [r for r in mine if r["spacing"] == DEFAULT_EDGE_SPACING]
+        by_dt = [r for r in plain if r["panels"] == DEFAULT_GRID]
+        by_grid = [r for r in plain if r["dt"] == DEFAULT_STEP]
+        by_edge = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID]
         default = next(r for r in by_dt if r["dt"] == DEFAULT_STEP)
         ref_dt = next(r for r in by_dt if r["dt"] == STEPS[-1])
         ref_grid = next(r for r in by_grid if r["panels"] == GRIDS[-1])
@@ -197,13 +208,25 @@ def main() -> int:
         verdict_grid &= ok
         worst[config] = points
         lines += rows_grid
-        walls = ", ".join(f"{r['dt']:g} s {grid_name(*r['panels'])}: {r['wall_time_s']:.1f} s"
-                          for r in mine)
+        ref_edge = next(r for r in by_edge if r["spacing"] == EDGE_SPACINGS[-1])
+        lines += ["", f"Side-wall spill edge points ({DEFAULT_STEP:g} s, "
+                  f"{grid_name(*DEFAULT_GRID)} panels; finest {1e3 * EDGE_SPACINGS[-1]:g} mm "
+                  "apart):", ""]
+        rows_edge, ok, _ = table(ref_edge,
+                                 sorted((r for r in by_edge if r is not ref_edge),
+                                        key=lambda r: -r["spacing"]),
+                                 lambda r: f"{1e3 * r['spacing']:g} mm", default)
+        verdict_edge &= ok
+        lines += rows_edge
+        walls = ", ".join(f"{r['dt']:g} s {grid_name(*r['panels'])} "
+                          f"{1e3 * r['spacing']:g} mm: {r['wall_time_s']:.1f} s" for r in mine)
         lines += ["", f"Wall times: {walls}.", ""]
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
     lines.append(f"Default time step within tolerance of the finest: "
                  f"{'yes' if verdict_dt else 'no (✗)'}.")
+    lines.append(f"Default spill edge spacing within tolerance of the finest: "
+                 f"{'yes' if verdict_edge else 'no (✗)'}.")
     lines.append(f"Default panel grid within tolerance of the finest: "
                  f"{'yes' if verdict_grid else 'no (✗)'}; largest change of a metric with an "
                  "IARV, in points of the IARV: "

@@ -53,7 +53,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
-from oopdrake.bag.spill import SpillGeometry
+from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, SpillGeometry
 from oopdrake.errors import UserError
 
 
@@ -81,11 +81,14 @@ class MembraneProperties:
     #: Whether a blocked face spreads its slack side walls sideways (``oopdrake.bag.spill``);
     #: False keeps the plain column of panels.
     side_wall_spill: bool = True
+    #: Spacing of the spill's edge points, m (``oopdrake.bag.spill.EDGE_SAMPLE_SPACING_M``).
+    spill_edge_spacing_m: float = EDGE_SAMPLE_SPACING_M
 
     def __post_init__(self) -> None:
         """Physical sanity of a directly built membrane (the scenario's ranges are checked on
         its own fields, oopdrake.scenario)."""
-        for name in ("fabric_thickness_m", "fabric_density_kg_per_m3", "strap_axial_stiffness_n"):
+        for name in ("fabric_thickness_m", "fabric_density_kg_per_m3", "strap_axial_stiffness_n",
+                     "spill_edge_spacing_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise UserError(f"MembraneProperties.{name} = {value} must be finite and > 0")
@@ -240,7 +243,8 @@ def add_bag(
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(ids),
                                                                   GeometrySet(mount_ids)))
     spill = SpillGeometry.of(layout, membrane.areal_density_kg_per_m2,
-                             enabled=membrane.side_wall_spill)
+                             enabled=membrane.side_wall_spill,
+                             edge_spacing_m=membrane.spill_edge_spacing_m)
     return BagHandles(layout, membrane, instance, module, joints, m, ids, spill)
 
 
