@@ -253,13 +253,16 @@ def test_report_of_a_ccd_batch_shows_the_fit_summary_and_the_quadratic(tmp_path)
 
 def test_the_study_rsm_design_reuses_every_run_of_the_main_job(tmp_path):
     """scenarios/rsm_doe.yaml augments scenarios/paper_doe.yaml: all 24 runs of the main job
-    are among its runs with the same overrides; 7 new points per configuration."""
+    are among its runs with the same overrides; 7 new points per TWG configuration, and the 15
+    points of the face-centred CCD in the empty seat, where the deployment goal is judged."""
     paper = {s.folder: s.overrides for s in plan_runs(
         load_batch_design(ROOT / "scenarios" / "paper_doe.yaml"), tmp_path)}
     rsm = {s.folder: s.overrides for s in plan_runs(
         load_batch_design(ROOT / "scenarios" / "rsm_doe.yaml"), tmp_path)}
-    assert len(paper) == 24 and len(rsm) == 45
+    assert len(paper) == 24 and len(rsm) == 4 * 15
     assert {f: rsm[f] for f in paper} == paper
+    empty = [f for f in rsm if f.parent.name == "vehicle_empty_seat"]
+    assert len(empty) == 15
 
 
 def test_sobol_indices_of_the_ishigami_function():
