@@ -280,8 +280,11 @@ def _optimum_blocks(out: Path, labels: dict[str, str]) -> list[Block]:
                              "n/a" if band is None else
                              f"{_num(band[0], '.4g')} … {_num(band[1], '.4g')}",
                              "n/a" if simulated is None else _num(simulated, ".4g"), inside])
-        goals = "; ".join(f"{g['response']} {g['goal']} over {g['over']}"
-                          for g in best.get("goals", []))
+        goals = "; ".join(
+            f"{'ln ' if g.get('transform') == 'ln' else ''}{g['response']} {g['goal']} over "
+            f"{g['over']}" + (f" of {', '.join(g['configurations'])}"
+                              if g.get("configurations") else "")
+            for g in best.get("goals", []))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         return [Heading(2, "Optimised design point"),
                 Para(f"{path.name} cannot be read ({type(exc).__name__}: {exc}).")]
