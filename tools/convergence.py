@@ -152,6 +152,14 @@ def table(ref: dict, variants: list[dict], label, default: dict
     return lines, ok, worst_points
 
 
+def compare(variants: list[dict], is_finest, order, label, default: dict
+            ) -> tuple[list[str], bool, float]:
+    """:func:`table` of ``variants`` against the one ``is_finest`` picks, the others sorted by
+    ``order``."""
+    ref = next(r for r in variants if is_finest(r))
+    return table(ref, sorted((r for r in variants if r is not ref), key=order), label, default)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "convergence.md")
@@ -190,32 +198,25 @@ def main() -> int:
         by_grid = [r for r in plain if r["dt"] == DEFAULT_STEP]
         by_edge = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID]
         default = next(r for r in by_dt if r["dt"] == DEFAULT_STEP)
-        ref_dt = next(r for r in by_dt if r["dt"] == STEPS[-1])
-        ref_grid = next(r for r in by_grid if r["panels"] == GRIDS[-1])
         lines += [f"## {config}", "", f"Time step ({grid_name(*DEFAULT_GRID)} panels; finest "
                   f"{STEPS[-1]:g} s):", ""]
-        rows_dt, ok, _ = table(ref_dt,
-                               sorted((r for r in by_dt if r is not ref_dt),
-                                      key=lambda r: -r["dt"]),
-                               lambda r: f"{r['dt']:g} s", default)
+        rows_dt, ok, _ = compare(by_dt, lambda r: r["dt"] == STEPS[-1], lambda r: -r["dt"],
+                                 lambda r: f"{r['dt']:g} s", default)
         verdict_dt &= ok
         lines += rows_dt
         lines += ["", f"Panel grid ({DEFAULT_STEP:g} s; finest {grid_name(*GRIDS[-1])}):", ""]
-        rows_grid, ok, points = table(ref_grid,
-                                      sorted((r for r in by_grid if r is not ref_grid),
-                                             key=lambda r: r["panels"]),
-                                      lambda r: grid_name(*r["panels"]), default)
+        rows_grid, ok, points = compare(by_grid, lambda r: r["panels"] == GRIDS[-1],
+                                        lambda r: r["panels"],
+                                        lambda r: grid_name(*r["panels"]), default)
         verdict_grid &= ok
         worst[config] = points
         lines += rows_grid
-        ref_edge = next(r for r in by_edge if r["spacing"] == EDGE_SPACINGS[-1])
         lines += ["", f"Side-wall spill edge points ({DEFAULT_STEP:g} s, "
                   f"{grid_name(*DEFAULT_GRID)} panels; finest {1e3 * EDGE_SPACINGS[-1]:g} mm "
                   "apart):", ""]
-        rows_edge, ok, _ = table(ref_edge,
-                                 sorted((r for r in by_edge if r is not ref_edge),
-                                        key=lambda r: -r["spacing"]),
-                                 lambda r: f"{1e3 * r['spacing']:g} mm", default)
+        rows_edge, ok, _ = compare(by_edge, lambda r: r["spacing"] == EDGE_SPACINGS[-1],
+                                   lambda r: -r["spacing"],
+                                   lambda r: f"{1e3 * r['spacing']:g} mm", default)
         verdict_edge &= ok
         lines += rows_edge
         walls = ", ".join(f"{r['dt']:g} s {grid_name(*r['panels'])} "
