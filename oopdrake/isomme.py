@@ -55,7 +55,7 @@ import numpy as np
 import pandas as pd
 
 from oopdrake.atomic import replace_folder
-from oopdrake.dummies.tables import TABLES
+from oopdrake.occupant.dummies.tables import TABLES
 
 __all__ = [
     "DEFAULT_CHANNEL_MAP",
@@ -67,12 +67,13 @@ __all__ = [
 ]
 
 #: oopdrake dummy name -> ISO/TS 13499 dummy code (channel-code fine location 3), from each
-#: dummy's table (``oopdrake.dummies.tables``, ``iso_code``).  Source: ISO/TS 13499 RED B 1.6.2
-#: as shipped in pyisomme 1.1.0 ``channel_codes.xml``: Y6 = "Hybrid III 3 year old Dummy (Part
-#: 572 P)", Y7 = "Hybrid III 6 year old Dummy (Part 572 N)" (not the other way round; Y4/Y5 are
-#: the older Part 572 C/I children), S2 = "SID IIs Dummy", H3 = "Hybrid III Mid-Sized Adult Male
-#: Dummy".  ``human_50m`` is a 50th-percentile male *human* model coded H3 (RED B also has VH =
-#: "50th Percentile Human Male", remark "Human Models": pass ``dummy_code="VH"`` to use it).
+#: dummy's table (``oopdrake.occupant.dummies.tables``, ``iso_code``).  Source: ISO/TS 13499
+#: RED B 1.6.2 as shipped in pyisomme 1.1.0 ``channel_codes.xml``: Y6 = "Hybrid III 3 year old
+#: Dummy (Part 572 P)", Y7 = "Hybrid III 6 year old Dummy (Part 572 N)" (not the other way
+#: round; Y4/Y5 are the older Part 572 C/I children), S2 = "SID IIs Dummy", H3 = "Hybrid III
+#: Mid-Sized Adult Male Dummy".  ``human_50m`` is a 50th-percentile male *human* model coded H3
+#: (RED B also has VH = "50th Percentile Human Male", remark "Human Models": pass
+#: ``dummy_code="VH"`` to use it).
 DUMMY_CODES: dict[str, str] = {name: t.iso_code for name, t in TABLES.items()}
 
 #: RED B 1.6.2 descriptions of the dummy codes used here (written to the .mme comments).

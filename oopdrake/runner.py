@@ -13,8 +13,8 @@ from oopdrake.simulate import RunResult, run_scenario
 
 def _write_isomme(folder: Path, name: str, scenario, channels) -> None:
     """ISO-MME export of the dummy and bag channels into ``folder/isomme``."""
-    from oopdrake import dummies
     from oopdrake.isomme import default_channel_map, write_isomme
+    from oopdrake.occupant import dummies
 
     spec = dummies.get(scenario.dummy)
     side = scenario.occupant.struck_side or spec.struck_side

@@ -15,8 +15,10 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirective
 
 from oopdrake.bag.layout import (
@@ -72,6 +74,11 @@ class Pose:
     xyz_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     # Roll, pitch, yaw in degrees.
     rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+def pose_to_transform(pose: Pose) -> RigidTransform:
+    """A scenario Pose as a RigidTransform."""
+    return RigidTransform(RollPitchYaw(np.radians(pose.rpy_deg)), np.asarray(pose.xyz_m, float))
 
 
 @dataclass
@@ -155,8 +162,8 @@ class OccupantConfig:
 class Scenario:
     """One simulation run: fixture, occupant, airbag, duration and solver settings."""
 
-    # Crash dummy from the registry (oopdrake.dummies: hiii_3yo, hiii_6yo, sid2s, human_50m),
-    # or "" for a bag-only run.
+    # Crash dummy from the registry (oopdrake.occupant.dummies: hiii_3yo, hiii_6yo, sid2s,
+    # human_50m), or "" for a bag-only run.
     dummy: str = ""
     # The dummy's placement (ignored without a dummy).
     occupant: OccupantConfig = field(default_factory=OccupantConfig)
@@ -303,7 +310,7 @@ def validate(scenario: Scenario, where: str) -> None:
         if len(pose.xyz_m) != 3 or len(pose.rpy_deg) != 3:
             raise UserError(f"{where}: {label}.xyz_m and .rpy_deg need 3 numbers each")
     if scenario.dummy:
-        from oopdrake import dummies
+        from oopdrake.occupant import dummies
 
         try:
             dummies.get(scenario.dummy)

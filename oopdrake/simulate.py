@@ -1,7 +1,9 @@
-"""Build the Drake diagram of a scenario and run it: plant, bag, gas, loggers, visualisation.
+"""Build the Drake diagram of a scenario and run it.
 
-``run_scenario`` reads top to bottom, one comment per stage (hardware_sim style): plant, fixture
-directives, bag, finalize, gas and membrane systems, logging, visualisation, simulate, collect.
+``build_diagram`` reads top to bottom, one stage per line (Drake's ``hardware_sim`` style):
+plant → fixture directives → bag panels → occupant → finalize → airbag systems → occupant
+systems → loggers → visualiser. The bag's systems are wired in :mod:`oopdrake.bag.systems`,
+the occupant's in :mod:`oopdrake.occupant`; ``run_scenario`` simulates and scores a run.
 """
 
 from __future__ import annotations
@@ -16,75 +18,29 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
-from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from oopdrake.bag.layout import FULL_VOLUME_FRACTION, BagLayout
-from oopdrake.bag.membrane import (
-    BagGeometry,
-    BagHandles,
-    MembraneLoad,
-    MembraneProperties,
-    PanelContact,
-    add_bag,
-)
+from oopdrake.bag.membrane import BagGeometry, BagHandles
+from oopdrake.bag.metrics import bag_metrics
 from oopdrake.bag.occupant_load import BagLoadOnOccupant, load_metrics
-from oopdrake.bag.spill import SideWallSpill
 from oopdrake.bag.spill_view import LobeView
-from oopdrake.dummies import PACKAGE_XML
+from oopdrake.bag.systems import (
+    AirbagSystems,
+    add_airbag_systems,
+    add_bag_load_on_occupant,
+    add_bag_panels,
+)
 from oopdrake.errors import UserError
-from oopdrake.gas import thermo
 from oopdrake.gas.airbag import LOG_CHANNELS as GAS_CHANNELS
 from oopdrake.gas.airbag import AirbagGas
-from oopdrake.gas.inflator import INFLATOR_TEMPERATURE_K, MassFlowCurve, reference_curve
-from oopdrake.gas.model import I_MIN, GasParameters, Vent
-from oopdrake.occupant import (
-    Occupant,
-    add_occupant,
-    add_occupant_sensors,
-    injury_metrics,
-    sensor_channels,
-)
-from oopdrake.scenario import AirbagConfig, Pose, Scenario, scenario_parameters
-
-
-def pose_to_transform(pose: Pose) -> RigidTransform:
-    """A scenario Pose as a RigidTransform."""
-    return RigidTransform(RollPitchYaw(np.radians(pose.rpy_deg)), np.asarray(pose.xyz_m, float))
-
-
-def inflow_curve(scenario: Scenario) -> MassFlowCurve:
-    """The inflator mass flow of the scenario: reference × A, shifted to the fire time."""
-    curve = reference_curve().scaled(scenario.airbag.mass_flow_scale)
-    return MassFlowCurve(np.asarray(curve.times_s) + scenario.airbag.fire_time_s,
-                         np.asarray(curve.mdot_kg_per_s))
-
-
-def gas_parameters(scenario: Scenario) -> GasParameters:
-    """Gas-model parameters of a scenario (inflator of docs/study.md §2, air in the folded bag)."""
-    bag = scenario.airbag
-    return GasParameters(
-        inflow=inflow_curve(scenario),
-        inflator_gas=thermo.INFLATOR_GAS,
-        inflator_temperature_k=INFLATOR_TEMPERATURE_K,
-        initial_gas=thermo.AIR,
-        fabric_permeability=bag.fabric_permeability,
-        vents=tuple(Vent(v.area_m2, v.discharge_coefficient) for v in bag.vents),
-        heat_transfer_coefficient_w_per_m2k=bag.heat_transfer_coefficient_w_per_m2k,
-    )
-
-
-def bag_layout(scenario: Scenario) -> BagLayout:
-    """Panel layout of a scenario's bag."""
-    bag = scenario.airbag
-    return BagLayout(rows=bag.panel_rows, cols=bag.panel_cols, width_m=bag.footprint_width_m,
-                     height_m=bag.footprint_height_m, strap_length_m=bag.strap_length_m,
-                     initial_depth_m=bag.initial_depth_m,
-                     min_depth_m=min(0.002, bag.initial_depth_m))
+from oopdrake.occupant.criteria import injury_metrics, sensor_channels
+from oopdrake.occupant.dummies import PACKAGE_XML
+from oopdrake.occupant.placement import Occupant, add_occupant, add_occupant_systems
+from oopdrake.scenario import AirbagConfig, Scenario, scenario_parameters
 
 
 @dataclass
@@ -99,6 +55,7 @@ class Built:
     loggers: dict[str, tuple[VectorLogSink, tuple[str, ...]]]
     visualizer: object | None = None
     occupant: Occupant | None = None
+    airbag: AirbagSystems | None = None
 
 
 @dataclass
@@ -122,119 +79,102 @@ class Models:
     occupant: Occupant | None
 
 
-def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
-    """Add the plant with the fixture, the bag panels and the occupant, and finalize it."""
-    # Plant: discrete, hydroelastic contact.
-    plant, scene_graph = AddMultibodyPlant(
+def add_plant(builder: DiagramBuilder, scenario: Scenario):
+    """The discrete plant and its scene graph, hydroelastic contact with point fallback."""
+    return AddMultibodyPlant(
         MultibodyPlantConfig(time_step=scenario.time_step_s,
                              discrete_contact_approximation=scenario.discrete_contact_approximation,
                              contact_model="hydroelastic_with_fallback"),
         builder)
-    # Fixture and interior from model directives.
+
+
+def add_directives(plant, scenario: Scenario) -> Parser:
+    """The fixture and interior of the scenario's model directives; the parser for the rest."""
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
     try:
         ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
     except RuntimeError as e:
         raise UserError(f"directives: {str(e).splitlines()[0]}") from e
-    # Bag panels under the module frame.
-    mount = _frame(plant, scenario.airbag.mount_frame)
-    bag = add_bag(plant, scene_graph, bag_layout(scenario), mount,
-                  pose_to_transform(scenario.airbag.module_pose),
-                  MembraneProperties(face_tension_radius_m=scenario.airbag.face_tension_radius_m,
-                                     side_wall_spill=scenario.airbag.spill == "side_walls",
-                                     spill_edge_spacing_m=scenario.airbag.spill_edge_spacing_m),
-                  PanelContact(hydroelastic_modulus_pa=scenario.airbag.panel_hydroelastic_modulus_pa,
-                               rigid=scenario.airbag.panel_contact == "rigid"))
-    # The occupant, at its pose, free under gravity.
-    occupant = add_occupant(plant, parser, scenario) if scenario.dummy else None
+    return parser
+
+
+def finalize(plant, mount, scenario: Scenario) -> None:
+    """Finalize the plant; the bag's mount must then be fixed to the world."""
     plant.Finalize()
     if not plant.IsAnchored(mount.body()):
         raise UserError(f"airbag.mount_frame {scenario.airbag.mount_frame!r} must be fixed "
                         "to the world")
+
+
+def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
+    """The plant stages of :func:`build_diagram`: plant, directives, bag panels, occupant,
+    finalize (also the bare plant of ``tools/benchmark.py``)."""
+    plant, scene_graph = add_plant(builder, scenario)
+    parser = add_directives(plant, scenario)
+    mount = _frame(plant, scenario.airbag.mount_frame)
+    bag = add_bag_panels(plant, scene_graph, mount, scenario)
+    occupant = add_occupant(plant, parser, scenario) if scenario.dummy else None
+    finalize(plant, mount, scenario)
     return Models(plant, scene_graph, bag, mount, occupant)
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
                   publish_period_s: float | None = None) -> Built:
-    """Assemble plant, fixture, bag, gas, membrane load and loggers for one scenario."""
+    """Assemble plant, fixture, bag, occupant, their systems and the loggers of a scenario."""
     builder = DiagramBuilder()
-    models = add_models(builder, scenario)
-    plant, scene_graph, bag, occupant = (models.plant, models.scene_graph, models.bag,
-                                         models.occupant)
-    layout = bag.layout
-    if occupant is not None:
-        add_occupant_sensors(builder, plant, occupant)
-    # Gas, geometry and membrane load systems.
-    X_WM = plant.CalcRelativeTransform(plant.CreateDefaultContext(), plant.world_frame(),
-                                       bag.module_frame)
-    gas = builder.AddNamedSystem("airbag_gas", AirbagGas(
-        gas_parameters(scenario), layout.volume_m3(np.full(layout.n_panels,
-                                                            layout.initial_depth_m)),
-        scenario.time_step_s))
-    geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
-    load = builder.AddNamedSystem("membrane_load", MembraneLoad(
-        plant, bag, gas.model.p.ambient_pressure_pa, X_WM.rotation().col(2)))
-    mount_ids = plant.GetCollisionGeometriesForBody(models.mount.body())
-    spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
-        bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], gas.model.p.ambient_pressure_pa,
-        scenario.time_step_s))
-    builder.Connect(scene_graph.get_query_output_port(), spill.GetInputPort("geometry_query"))
-    panel_state = plant.get_state_output_port(bag.model_instance)
-    builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
-    builder.Connect(panel_state, spill.GetInputPort("panel_state"))
-    builder.Connect(gas.GetOutputPort("pressure_pa"), spill.GetInputPort("pressure_pa"))
-    builder.Connect(geometry.GetOutputPort("blocked_per_panel_m2"),
-                    spill.GetInputPort("blocked_per_panel_m2"))
-    for target in (geometry, load):
-        builder.Connect(spill.GetOutputPort("state"), target.GetInputPort("spill_state"))
-    builder.Connect(plant.get_contact_results_output_port(),
-                    geometry.GetInputPort("contact_results"))
-    for name in ("volume_m3", "dvdt_m3_per_s", "leak_area_m2"):
-        builder.Connect(geometry.GetOutputPort(name), gas.GetInputPort(name))
-    builder.Connect(gas.GetOutputPort("pressure_pa"), load.GetInputPort("pressure_pa"))
-    builder.Connect(panel_state, load.GetInputPort("panel_state"))
-    builder.Connect(load.GetOutputPort("spatial_forces"),
-                    plant.get_applied_spatial_force_input_port())
-    # The bag's force on each body region of the occupant.
+    models = add_models(builder, scenario)  # plant → directives → bag → occupant → finalize
+    plant, bag, occupant = models.plant, models.bag, models.occupant
+    airbag = add_airbag_systems(builder, plant, models.scene_graph, bag, models.mount, scenario)
     occupant_load = None
     if occupant is not None:
-        occupant_load = builder.AddNamedSystem("bag_load_on_occupant", BagLoadOnOccupant(
-            plant, bag, occupant.instance, X_WM.rotation().col(2)))
-        builder.Connect(plant.get_contact_results_output_port(),
-                        occupant_load.GetInputPort("contact_results"))
-    # Loggers, one sample per plant step.
+        add_occupant_systems(builder, plant, occupant)
+        occupant_load = add_bag_load_on_occupant(builder, plant, bag, occupant.instance, airbag)
+    loggers = add_loggers(builder, plant, bag, airbag, occupant_load, scenario.time_step_s)
+    visualizer = (add_visualizer(builder, plant, models.scene_graph, bag, airbag, meshcat,
+                                 publish_period_s or 1 / 64) if meshcat is not None else None)
+    return Built(builder.Build(), plant, models.scene_graph, bag, airbag.gas, loggers,
+                 visualizer, occupant, airbag)
+
+
+def add_loggers(builder: DiagramBuilder, plant, bag: BagHandles, airbag: AirbagSystems,
+                occupant_load: BagLoadOnOccupant | None, period_s: float
+                ) -> dict[str, tuple[VectorLogSink, tuple[str, ...]]]:
+    """One sample per plant step of the gas, the bag's geometry, each panel and the bag's load
+    on the occupant (the dummy's own channels are logged by its sensor system)."""
+    n = bag.layout.n_panels
+    panel_names = tuple(f"panel_{i}_travel_m" for i in range(n)) + tuple(
+        f"panel_{i}_velocity_mps" for i in range(n))
+    blocked_names = tuple(f"panel_{i}_blocked_m2" for i in range(n))
     loggers: dict[str, tuple[VectorLogSink, tuple[str, ...]]] = {}
-    panel_names = tuple(f"panel_{i}_travel_m" for i in range(layout.n_panels)) + tuple(
-        f"panel_{i}_velocity_mps" for i in range(layout.n_panels))
-    blocked_names = tuple(f"panel_{i}_blocked_m2" for i in range(layout.n_panels))
     for key, port, names in (
-        ("gas", gas.GetOutputPort("log"), GAS_CHANNELS),
-        ("geometry", geometry.GetOutputPort("log"), BagGeometry.LOG_CHANNELS),
-        ("panels", panel_state, panel_names),
-        ("blocked", geometry.GetOutputPort("blocked_per_panel_m2"), blocked_names),
+        ("gas", airbag.gas.GetOutputPort("log"), GAS_CHANNELS),
+        ("geometry", airbag.geometry.GetOutputPort("log"), BagGeometry.LOG_CHANNELS),
+        ("panels", plant.get_state_output_port(bag.model_instance), panel_names),
+        ("blocked", airbag.geometry.GetOutputPort("blocked_per_panel_m2"), blocked_names),
         *((("occupant_load", occupant_load.GetOutputPort("loads_n"),
             BagLoadOnOccupant.CHANNELS),) if occupant_load is not None else ()),
     ):
-        sink = builder.AddNamedSystem(f"log_{key}", VectorLogSink(port.size(),
-                                                                   scenario.time_step_s))
+        sink = builder.AddNamedSystem(f"log_{key}", VectorLogSink(port.size(), period_s))
         builder.Connect(port, sink.get_input_port())
         loggers[key] = (sink, names)
-    # Visualisation.
-    visualizer = None
-    if meshcat is not None:
-        params = MeshcatVisualizerParams(role=Role.kIllustration,
-                                         publish_period=publish_period_s or 1 / 64)
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-        lobes = builder.AddNamedSystem("lobe_view", LobeView(
-            meshcat, layout, bag.spill, X_WM, publish_period_s or 1 / 64))
-        builder.Connect(panel_state, lobes.GetInputPort("panel_state"))
-        builder.Connect(spill.GetOutputPort("state"), lobes.GetInputPort("spill_state"))
-        # Look at the middle of the inflated bag from the front-left, slightly above.
-        target = X_WM.translation() + 0.5 * layout.strap_length_m * X_WM.rotation().col(2)
-        meshcat.SetCameraPose(target + np.array([0.9, -0.9, 0.45]), target)
-    diagram = builder.Build()
-    return Built(diagram, plant, scene_graph, bag, gas, loggers, visualizer, occupant)
+    return loggers
+
+
+def add_visualizer(builder: DiagramBuilder, plant, scene_graph, bag: BagHandles,
+                   airbag: AirbagSystems, meshcat: Meshcat, period_s: float):
+    """Meshcat: the scene's illustration geometry, the side-wall lobes and a camera on the bag."""
+    params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=period_s)
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    lobes = builder.AddNamedSystem("lobe_view", LobeView(
+        meshcat, bag.layout, bag.spill, airbag.X_WM, period_s))
+    builder.Connect(airbag.spill.GetOutputPort("state"), lobes.GetInputPort("spill_state"))
+    builder.Connect(plant.get_state_output_port(bag.model_instance),
+                    lobes.GetInputPort("panel_state"))
+    # Look at the middle of the inflated bag from the front-left, slightly above.
+    target = airbag.X_WM.translation() + 0.5 * bag.layout.strap_length_m * airbag.axis_W
+    meshcat.SetCameraPose(target + np.array([0.9, -0.9, 0.45]), target)
+    return visualizer
 
 
 def _frame(plant, name: str):
@@ -270,94 +210,6 @@ def collect_channels(built: Built, context) -> pd.DataFrame:
         for name in sensor.columns:
             columns[name] = sensor[name].to_numpy()[: len(times)]
     return pd.DataFrame(columns)
-
-
-def bag_metrics(built: Built, channels: pd.DataFrame, gas_state_0: np.ndarray,
-                gas_state: np.ndarray, fire_time_s: float) -> dict[str, float]:
-    """Bag metrics: peak pressure, deployment times (from firing), balances.
-
-    ``bag_time_to_full_s``: first time the volume reaches 95 % of the full (straps taut)
-    volume, NaN if it never does (an occupant in the way). ``bag_time_to_deployed_s``: first
-    time the volume reaches 95 % of the largest volume of the run (the end of the deployment,
-    also when obstructed: then it includes the time the bag spends pushing the occupant away).
-    ``bag_time_to_unfolded_s``: first time every panel is unfolded (at 95 % of its strap
-    length, or stopped by contact). ``bag_time_in_place_s``: first time 95 % of the panels have
-    been out (95 % of their strap length) or on something (see :func:`in_place_fraction`),
-    NaN if the bag never gets there; ``bag_in_place_fraction_35ms``: the share of panels in
-    place ``IN_PLACE_BY_S`` after firing; ``bag_volume_fraction_35ms``: the bag's volume then
-    over its full volume (a continuous measure of how far out a free bag is, which a response
-    surface can fit where the in-place share jumps from 0 to 1). All are measured from the
-    fire time; the two at 35 ms are NaN for a run that ends sooner.
-    ``bag_face_tension_capped_s``: time for which the face's Laplace tension was held at the
-    plant step's stability cap (0 when the step resolves the tension throughout).
-    """
-    layout = built.bag.layout
-    full = layout.full_volume_m3
-    t = channels["time_s"].to_numpy()
-    v = channels["bag_volume_m3"].to_numpy()
-    p = channels["bag_pressure_pa"].to_numpy()
-    reached = np.nonzero(v >= FULL_VOLUME_FRACTION * full)[0]
-    deployed = np.nonzero(v >= FULL_VOLUME_FRACTION * np.max(v))[0]
-    unfolded = np.nonzero(channels["bag_unfolded_fraction"].to_numpy() >= 1.0)[0]
-    in_place = in_place_fraction(channels, layout, fire_time_s)
-    placed = np.nonzero(in_place >= FULL_VOLUME_FRACTION)[0]
-    by = np.nonzero(t - fire_time_s <= IN_PLACE_BY_S + 1e-12)[0]
-    long_enough = t[-1] - fire_time_s >= IN_PLACE_BY_S - 1e-12
-    model = built.gas.model
-    return {
-        "bag_peak_pressure_pa": float(np.max(p)),
-        "bag_peak_pressure_time_s": float(t[int(np.argmax(p))] - fire_time_s),
-        "bag_time_to_full_s": float(t[reached[0]] - fire_time_s) if reached.size else math.nan,
-        "bag_time_to_deployed_s": float(t[deployed[0]] - fire_time_s),
-        "bag_time_to_unfolded_s": (float(t[unfolded[0]] - fire_time_s) if unfolded.size
-                                   else math.nan),
-        "bag_time_in_place_s": (float(t[placed[0]] - fire_time_s) if placed.size
-                                else math.nan),
-        "bag_in_place_fraction_35ms": float(in_place[by[-1]]) if long_enough else math.nan,
-        "bag_volume_fraction_35ms": float(v[by[-1]] / full) if long_enough else math.nan,
-        "bag_face_tension_capped_s": _tension_capped_s(built, t, p),
-        "bag_full_volume_m3": float(full),
-        "bag_peak_volume_m3": float(np.max(v)),
-        "bag_peak_spill_volume_m3": float(channels["bag_spill_volume_m3"].max()),
-        "bag_max_blocked_area_m2": float(channels["bag_blocked_area_m2"].max()),
-        "bag_inflator_mass_kg": float(gas_state[I_MIN] - gas_state_0[I_MIN]),
-        "bag_mass_balance_rel_error": float(model.mass_balance_error(gas_state_0, gas_state)),
-        "bag_energy_balance_rel_error": float(model.energy_balance_error(gas_state_0, gas_state)),
-    }
-
-
-#: The study's latest full deployment in the vehicle, s after firing (STUDY.md §3: 20–35 ms).
-IN_PLACE_BY_S = 0.035
-
-
-def in_place_fraction(channels: pd.DataFrame, layout: BagLayout,
-                      fire_time_s: float) -> np.ndarray:
-    """Share of panels in place at each sample (0 … 1, never falling).
-
-    A panel is in place once, since firing, it has reached 95 % of its strap length (out) or
-    touched something (on the occupant, the seat, the door): a bag in place has nothing left
-    to unfold. Unlike the volume-based deployment time, a weak bag that stalls part-way out
-    never gets there. A bag counts as in place at 95 % of its panels (as it counts as full at
-    95 % of its volume): a panel between two contacts, held back by the face's tension, may
-    never be out or touching (the nominal Heidelberg bag: one edge panel of 130 stays at 77 %
-    of its strap beside the chest).
-    """
-    n = layout.n_panels
-    q = channels[[f"panel_{i}_travel_m" for i in range(n)]].to_numpy()
-    blocked = channels[[f"panel_{i}_blocked_m2" for i in range(n)]].to_numpy()
-    fired = (channels["time_s"].to_numpy() >= fire_time_s)[:, None]
-    placed = fired & ((q >= BagGeometry.UNFOLDED_TRAVEL_FRACTION * layout.strap_length_m)
-                      | (blocked > 0.0))
-    return np.mean(np.logical_or.accumulate(placed, axis=0), axis=1)
-
-
-def _tension_capped_s(built: Built, t_s: np.ndarray, p_pa: np.ndarray) -> float:
-    """Time, s, for which the face tension of the pressure log exceeded the stability cap."""
-    if len(t_s) < 2:
-        return 0.0
-    load = built.diagram.GetSubsystemByName("membrane_load")
-    capped = load.face_tension_n_per_m(p_pa) > load.max_face_tension_n_per_m
-    return float(np.sum(np.diff(t_s)[capped[1:]]))
 
 
 def advance_folded_to_fire(simulator: Simulator, plant, bag: BagHandles,
@@ -493,7 +345,8 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
     x = built.gas.get_state(gas_context)
     metrics: dict[str, float] = {}
     if len(channels) > 1:
-        metrics.update(bag_metrics(built, channels, x0, x, scenario.airbag.fire_time_s))
+        metrics.update(bag_metrics(channels, built.bag.layout, built.gas.model,
+                                   built.airbag.load, x0, x, scenario.airbag.fire_time_s))
     if built.occupant is not None and status == "ok":
         metrics.update(load_metrics(channels, scenario.airbag.fire_time_s))
         try:

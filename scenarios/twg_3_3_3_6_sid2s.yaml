@@ -21,7 +21,7 @@ occupant:
   pose: {xyz_m: [0.21, 0.268, 0.433], rpy_deg: [0, 0, -90]}
   joint_positions_deg:
     # Right arm (bag side) stretched forward, above the module, out of the bag's path. The
-    # limb joints hold the posture they are set in (oopdrake.dummies.posture_held).
+    # limb joints hold the posture they are set in (oopdrake.occupant.dummies.posture_held).
     shoulder_flex_joint_r: -90
     # Legs stretched along the cushion (she sits sideways on it).
     knee_joint_l: -85

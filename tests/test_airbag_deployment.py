@@ -42,7 +42,7 @@ def test_free_deployment_conserves_mass_and_energy(free):
     assert m["bag_energy_balance_rel_error"] < 1e-5
     ch = free.channels
     # The logged cumulative inflow equals the exact integral of the inflator curve.
-    from oopdrake.simulate import inflow_curve
+    from oopdrake.bag.systems import inflow_curve
 
     curve = inflow_curve(load_scenario(FREE))
     t_end = ch["time_s"].iloc[-1]
@@ -162,7 +162,7 @@ def test_a_panel_is_in_place_once_out_or_on_something_and_stays_so():
     import pandas as pd
 
     from oopdrake.bag.layout import BagLayout
-    from oopdrake.simulate import in_place_fraction
+    from oopdrake.bag.metrics import in_place_fraction
 
     layout = BagLayout(rows=1, cols=3, strap_length_m=0.2)
     t = np.array([0.0, 0.01, 0.02, 0.03, 0.04])

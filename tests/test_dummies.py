@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from oopdrake import dummies
 from oopdrake.errors import UserError
+from oopdrake.occupant import dummies
 
 pydrake = pytest.importorskip("pydrake")
 

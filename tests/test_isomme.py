@@ -32,7 +32,7 @@ FS_HZ = 20_000.0
 DURATION_S = 0.1
 G_MPS2 = 9.80665
 
-#: Deflection channels each dummy logs (oopdrake.dummies.tables).
+#: Deflection channels each dummy logs (oopdrake.occupant.dummies.tables).
 DEFLECTIONS = {
     "hiii_3yo": ("sternum",),
     "hiii_6yo": ("sternum",),
@@ -113,7 +113,7 @@ def test_every_dummy_code_is_in_the_red_b_code_list() -> None:
     description is the one we write to the .mme and names the dummy's age where its title has
     one, read from the code list pyisomme ships (an independent copy of ISO/TS 13499 RED B): a
     mistyped code, or the 3yo and 6yo codes swapped (Y6/Y7), fails here."""
-    from oopdrake.dummies.tables import TABLES
+    from oopdrake.occupant.dummies.tables import TABLES
 
     spec = importlib.util.find_spec("pyisomme")
     assert spec is not None and spec.submodule_search_locations

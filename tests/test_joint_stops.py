@@ -16,10 +16,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
 
-from oopdrake import dummies
-from oopdrake.dummies.tables import TABLES
-from oopdrake.joint_stops import add_joint_end_stops, end_stop_torques_nm
-from oopdrake.sensors import add_dummy_sensors
+from oopdrake.occupant import dummies
+from oopdrake.occupant.dummies.tables import TABLES
+from oopdrake.occupant.joint_stops import add_joint_end_stops, end_stop_torques_nm
+from oopdrake.occupant.sensors import add_dummy_sensors
 
 NAME = "hiii_6yo"
 

@@ -9,7 +9,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from oopdrake.dummies import add_dummy, get
+from oopdrake.occupant.dummies import add_dummy, get
 
 X0_M = 0.02
 

@@ -20,13 +20,13 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 from pydrake.systems.primitives import ConstantValueSource  # noqa: E402
 
-from oopdrake import dummies  # noqa: E402
-from oopdrake.dummies.qualification import (  # noqa: E402
+from oopdrake.occupant import dummies  # noqa: E402
+from oopdrake.occupant.dummies.qualification import (  # noqa: E402
     ABDOMEN_CORRIDORS,
     CORRIDORS,
     run_thorax_pendulum,
 )
-from oopdrake.sensors import add_dummy_sensors, channel_names  # noqa: E402
+from oopdrake.occupant.sensors import add_dummy_sensors, channel_names  # noqa: E402
 
 G = 9.80665
 

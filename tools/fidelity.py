@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from oopdrake.dummies.regions import REGIONS
 from oopdrake.gas.model import AMBIENT_PRESSURE_PA
+from oopdrake.occupant.dummies.regions import REGIONS
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY_TABLE = ROOT / "reference" / "sid2s_doe_runs.csv"

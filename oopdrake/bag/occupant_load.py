@@ -8,14 +8,14 @@ from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
 from oopdrake.bag.membrane import BagHandles
-from oopdrake.dummies.regions import REGIONS, body_region
+from oopdrake.occupant.dummies.regions import REGIONS, body_region
 
 
 class BagLoadOnOccupant(LeafSystem):
     """Contact results → the bag's force on each occupant region along the deployment axis.
 
     Input: ``contact_results``. Output: ``loads_n`` (one entry per region of
-    :data:`oopdrake.dummies.regions.REGIONS`, N, positive when the panels push the occupant
+    :data:`oopdrake.occupant.dummies.regions.REGIONS`, N, positive when the panels push the occupant
     away from the module), summed over the hydroelastic patches between a panel and a body of
     the occupant's model instance.
     """

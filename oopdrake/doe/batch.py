@@ -276,7 +276,7 @@ def validate_configurations(batch: BatchDesign) -> None:
 @functools.cache
 def _collision_geometries(dummy: str) -> int:
     """Number of collision geometries in a dummy's SDF file."""
-    from oopdrake import dummies
+    from oopdrake.occupant import dummies
 
     return dummies.get(dummy).sdf_path.read_text(encoding="utf-8").count("<collision")
 

@@ -1,75 +1,24 @@
-"""The occupant of a scenario: place the dummy in the plant, log its sensors, score the injuries.
+"""The occupant's channels and injury criteria from a finished run.
 
-Channels come from :mod:`oopdrake.sensors` (SI, SAE J211 signs, head acceleration in g); the
-criteria come from :func:`oopdrake.injury.compute_criteria` on the samples after the inflator
-fires, and are named as summary.json reports them.
+Channels come from :mod:`oopdrake.occupant.sensors` (SI, SAE J211 signs, head acceleration in
+g); the criteria come from :func:`oopdrake.injury.compute_criteria` on the samples after the
+inflator fires, and are named as summary.json reports them.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
 
-from oopdrake import dummies
-from oopdrake.errors import UserError
 from oopdrake.injury import cfc_filter, compute_criteria, percent_of_iarv
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2
 from oopdrake.injury.criteria import CFC_FOR_CRITERION
 from oopdrake.injury.risk import ais3_risks
+from oopdrake.occupant import dummies
+from oopdrake.occupant.placement import Occupant
 
 #: SID-IIs thoracic ribs (feed the thorax metrics); the abdominal ribs are reported apart.
 THORACIC_RIBS = ("rib_upper", "rib_middle", "rib_lower")
-
-
-@dataclass
-class Occupant:
-    """A dummy placed in a plant: its spec (struck side applied) and model instance."""
-
-    spec: dummies.DummySpec
-    instance: object
-    sensors: object | None = None
-
-
-def add_occupant(plant, parser, config, where: str = "occupant") -> Occupant:
-    """Parse the dummy into the plant at the configured pose and joint angles (before Finalize)."""
-    from pydrake.multibody.tree import RevoluteJoint
-
-    from oopdrake.simulate import pose_to_transform
-
-    spec = dummies.get(config.dummy)
-    if config.occupant.struck_side:
-        spec = spec.with_struck_side(config.occupant.struck_side)
-    posture = {name: math.radians(deg) for name, deg in config.occupant.joint_positions_deg.items()}
-    instance = dummies.add_dummy(plant, parser, config.dummy, posture_rad=posture)
-    base = plant.GetBodyByName(spec.base_body, instance)
-    plant.SetDefaultFloatingBaseBodyPose(base, pose_to_transform(config.occupant.pose))
-    for name, degrees in config.occupant.joint_positions_deg.items():
-        if not plant.HasJointNamed(name, instance):
-            raise UserError(f"{where}.joint_positions_deg: dummy {config.dummy} has no joint "
-                            f"{name!r}")
-        joint = plant.GetJointByName(name, instance)
-        if not isinstance(joint, RevoluteJoint):
-            raise UserError(f"{where}.joint_positions_deg: {name!r} is not a revolute joint")
-        angle = math.radians(degrees)
-        low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
-        if not low - 1e-9 <= angle <= high + 1e-9:
-            raise UserError(f"{where}.joint_positions_deg.{name} = {degrees} is outside the "
-                            f"joint's limits [{math.degrees(low):.1f}, {math.degrees(high):.1f}]")
-        joint.set_default_angle(angle)
-    return Occupant(spec, instance)
-
-
-def add_occupant_sensors(builder, plant, occupant: Occupant) -> None:
-    """Add the dummy's elastic joint end stops, its sensor system and its every-step logger
-    (after Finalize)."""
-    from oopdrake.joint_stops import add_joint_end_stops
-    from oopdrake.sensors import add_dummy_sensors
-
-    add_joint_end_stops(builder, plant, occupant.spec, occupant.instance)
-    occupant.sensors = add_dummy_sensors(builder, plant, occupant.spec, occupant.instance)
 
 
 def sensor_channels(occupant: Occupant, root_context) -> pd.DataFrame:

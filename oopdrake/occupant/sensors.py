@@ -38,8 +38,8 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
-from oopdrake.dummies import DummySpec
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
+from oopdrake.occupant.dummies import DummySpec
 
 #: Rotation from a Drake link frame (x fwd, y left, z up) to SAE J211 axes (x fwd, y right, z down).
 _J211 = np.array([1.0, -1.0, -1.0])

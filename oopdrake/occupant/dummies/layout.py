@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from oopdrake.dummies.tables import LINK_INERTIA_KGM2, LINK_MASS_KG, DummyTable
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
+from oopdrake.occupant.dummies.tables import LINK_INERTIA_KGM2, LINK_MASS_KG, DummyTable
 
 Vec3 = tuple[float, float, float]
 
@@ -71,7 +71,7 @@ class JointSpec:
     upper: float
     damping: float
     stiffness: float = 0.0  # revolute: SDF spring_stiffness; prismatic: PrismaticSpring
-    #: Elastic end stop (oopdrake.joint_stops): range of motion ±range_rad (0 = none), past
+    #: Elastic end stop (oopdrake.occupant.joint_stops): range of motion ±range_rad (0 = none), past
     #: which a stop of the given stiffness and damping pushes back; lower/upper are then only
     #: the hard backstop behind it.
     stop_range_rad: float = 0.0

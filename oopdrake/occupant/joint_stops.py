@@ -11,7 +11,7 @@ never pulling the joint further out, applied through the plant's generalized-for
 damping grows over the first δ_ramp of the stop (as Hunt–Crossley contact damping grows with
 penetration): a damper switched on in full at the range would step the torque by c·q̇ in one
 sample, 108 N·m for the 6yo's neck at 29 rad/s. The SDF limit stays as a backstop
-``NECK_STOP_TRAVEL_RAD`` further out. Parameters: ``oopdrake/dummies/layout.py``.
+``NECK_STOP_TRAVEL_RAD`` further out. Parameters: ``oopdrake/occupant/dummies/layout.py``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem
 
-from oopdrake.dummies import DummySpec
+from oopdrake.occupant.dummies import DummySpec
 
 #: Depth into a stop over which its damping grows to the full value, rad (assumption: small
 #: against the ~0.2–0.3 rad a violent swing takes to stop).

@@ -22,16 +22,16 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from oopdrake.dummies.layout import make_layout
-from oopdrake.dummies.tables import TABLES, DummyTable
 from oopdrake.errors import UserError
+from oopdrake.occupant.dummies.layout import make_layout
+from oopdrake.occupant.dummies.tables import TABLES, DummyTable
 
 if TYPE_CHECKING:  # pragma: no cover
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import ModelInstanceIndex
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
 PACKAGE_XML = MODELS_DIR / "package.xml"
 NAMES: tuple[str, ...] = tuple(TABLES)
 
@@ -69,7 +69,7 @@ class DummySpec:
     segment_masses_kg: Mapping[str, tuple[tuple[str, ...], float]]  #: segment -> (bodies, kg)
     sitting_height_m: float
     #: joint -> (range of motion rad, stop stiffness N m/rad, stop damping N m s/rad) of the
-    #: joints with an elastic end stop (the neck; see oopdrake.joint_stops).
+    #: joints with an elastic end stop (the neck; see oopdrake.occupant.joint_stops).
     end_stops: Mapping[str, tuple[float, float, float]] = field(
         default_factory=lambda: MappingProxyType({}))
     # Injury constants from oopdrake.injury (None while that module is absent).

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from oopdrake.dummies import add_dummy, get
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
 from oopdrake.injury.filters import cfc_filter
+from oopdrake.occupant.dummies import add_dummy, get
 
 #: Clearance between the probe face and the nominal chest surface at the start, m: the flesh
 #: and jacket stand proud of the nominal surface, and a probe that starts inside them decelerates
@@ -127,8 +127,8 @@ def run_thorax_pendulum(
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from oopdrake.dummies.tables import TABLES
-    from oopdrake.sensors import add_dummy_sensors
+    from oopdrake.occupant.dummies.tables import TABLES
+    from oopdrake.occupant.sensors import add_dummy_sensors
 
     cor = corridor or CORRIDORS[name]
     spec = get(name)

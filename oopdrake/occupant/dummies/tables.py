@@ -82,8 +82,8 @@ class DummyTable:
     upper_leg_length_m: float | None = None
     #: Viscoelastic rib damping material (a Maxwell arm, spring k1 in series with a dashpot
     #: k1·τ, beside the rib spring and damper; built into the SDF by
-    #: oopdrake.dummies.layout.make_layout): k1 N/m per channel (0 = none) and its relaxation
-    #: time τ, s.
+    #: oopdrake.occupant.dummies.layout.make_layout): k1 N/m per channel (0 = none) and its
+    #: relaxation time τ, s.
     rib_viscoelastic_stiffness_n_per_m: float = 0.0
     rib_viscoelastic_relaxation_s: float = 0.0
 
