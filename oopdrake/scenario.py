@@ -20,6 +20,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
 
 from oopdrake.bag.layout import (
     DEFAULT_FACE_TENSION_RADIUS_M,
@@ -158,6 +159,42 @@ class OccupantConfig:
     struck_side: str = chosen("", "left", "right", "front")
 
 
+def default_plant_config() -> MultibodyPlantConfig:
+    """The plant settings of a scenario that sets none: a 5e-5 s discrete step (docs/
+    convergence.md), the SAP-family "similar" approximation, hydroelastic contact with point
+    fallback for the rigid–rigid pairs."""
+    return MultibodyPlantConfig(time_step=5e-5, discrete_contact_approximation="similar",
+                                contact_model="hydroelastic_with_fallback")
+
+
+#: What each field of Drake's MultibodyPlantConfig may be in a scenario (None: any value of its
+#: type) and what it does here; the plant reads the rest of its meaning from Drake's docs.
+PLANT_FIELDS: dict[str, tuple[Range | tuple[str, ...] | None, str]] = {
+    "time_step": (Range(1e-6, 1e-3), "Discrete plant time step, s; the gas, the bag's systems "
+                  "and the loggers run at the same period (CFC 1000 needs ≤ 1e-4 s)."),
+    "use_sampled_output_ports": (None, "Drake's sampled output ports (the settle branch saves "
+                                 "their state)."),
+    "penetration_allowance": (Range(0.0, math.inf, low_open=True),
+                              "Point-contact penetration allowance, m (rigid–rigid fallback)."),
+    "stiction_tolerance": (Range(0.0, math.inf, low_open=True),
+                           "Stiction tolerance of the friction model, m/s."),
+    "contact_model": (("hydroelastic_with_fallback", "hydroelastic", "point"),
+                      "Drake's contact model."),
+    "discrete_contact_approximation": (("similar", "sap", "lagged", "tamsi"),
+                                       "Drake's discrete contact approximation."),
+    "sap_near_rigid_threshold": (Range(0.0, math.inf),
+                                 "SAP's near-rigid regime threshold (dimensionless)."),
+    "contact_surface_representation": (("polygon", "triangle"),
+                                       "Hydroelastic contact surfaces as polygons or triangles."),
+    "adjacent_bodies_collision_filters": (None, "Filter contact between bodies joined by a "
+                                          "joint."),
+}
+
+#: Fields of earlier versions, and where they went.
+RENAMED = {"time_step_s": "plant.time_step",
+           "discrete_contact_approximation": "plant.discrete_contact_approximation"}
+
+
 @dataclass
 class Scenario:
     """One simulation run: fixture, occupant, airbag, duration and solver settings."""
@@ -169,10 +206,8 @@ class Scenario:
     occupant: OccupantConfig = field(default_factory=OccupantConfig)
     # Simulated duration, s.
     duration_s: float = ranged(0.06, 0.0, 2.0, low_open=True)
-    # Discrete plant time step, s; the gas is updated at the same period.
-    time_step_s: float = ranged(5e-5, 1e-6, 1e-3)
-    # MultibodyPlant discrete contact approximation.
-    discrete_contact_approximation: str = chosen("similar", "sap", "lagged", "tamsi")
+    # The MultibodyPlant's settings, as Drake's own MultibodyPlantConfig (plant.time_step, …).
+    plant: MultibodyPlantConfig = field(default_factory=default_plant_config)
     # Fixture / interior models as Drake model directives (package://oopdrake/... URIs).
     directives: list[ModelDirective] = field(default_factory=list)
     # The airbag.
@@ -182,8 +217,23 @@ class Scenario:
 _OPAQUE = (ModelDirective,)  # validated by Drake, not walked here
 
 
+def _is_schema(hint: typing.Any) -> bool:
+    """Whether a field's type is a mapping of named fields (a dataclass or the plant config)."""
+    return hint is MultibodyPlantConfig or (dataclasses.is_dataclass(hint)
+                                            and hint not in _OPAQUE)
+
+
 def _field_types(schema: type) -> dict[str, typing.Any]:
+    if schema is MultibodyPlantConfig:
+        return {f.name: f.type for f in MultibodyPlantConfig.__fields__}
     return typing.get_type_hints(schema)
+
+
+def _unknown(where: str, dotted: str, known: str) -> UserError:
+    """The error for an unknown field, naming where a renamed one went."""
+    moved = RENAMED.get(dotted)
+    hint = f"; it is now {moved}" if moved else ""
+    return UserError(f"{where}: unknown field '{dotted}'{hint} (known: {known})")
 
 
 def _yaml11_number(hint: typing.Any, value: typing.Any) -> typing.Any:
@@ -204,6 +254,8 @@ def _check_scalar(hint: typing.Any, value: typing.Any, where: str, name: str) ->
         raise UserError(f"{where}: {name} = {value!r} must be an integer")
     if hint is str and not isinstance(value, str):
         raise UserError(f"{where}: {name} = {value!r} must be a string")
+    if hint is bool and not isinstance(value, bool):
+        raise UserError(f"{where}: {name} = {value!r} must be true or false")
     if hint == list[float] and not (isinstance(value, list) and all(
             isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
         raise UserError(f"{where}: {name} = {value!r} must be a list of numbers")
@@ -217,12 +269,11 @@ def _check_keys(schema: type, data: typing.Any, where: str, prefix: str = "") ->
     hints = _field_types(schema)
     for key, value in data.items():
         if key not in hints:
-            known = ", ".join(sorted(hints))
-            raise UserError(f"{where}: unknown field '{prefix}{key}' (known: {known})")
+            raise _unknown(where, f"{prefix}{key}", ", ".join(sorted(hints)))
         hint = hints[key]
         value = data[key] = _yaml11_number(hint, value)
         _check_scalar(hint, value, where, f"{prefix}{key}")
-        if dataclasses.is_dataclass(hint) and hint not in _OPAQUE:
+        if _is_schema(hint):
             _check_keys(hint, value, where, f"{prefix}{key}.")
         origin = typing.get_origin(hint)
         if origin is list and value is not None:
@@ -243,11 +294,10 @@ def _apply_override(data: dict, assignment: str, where: str) -> None:
     schema: typing.Any = Scenario
     node = data
     for i, part in enumerate(parts):
-        hints = _field_types(schema) if dataclasses.is_dataclass(schema) else {}
+        hints = _field_types(schema) if _is_schema(schema) else {}
         if part not in hints:
             known = ", ".join(sorted(hints)) or "none"
-            raise UserError(f"--set {key}: unknown field '{'.'.join(parts[: i + 1])}' "
-                            f"(known here: {known})")
+            raise _unknown(f"--set {key}", ".".join(parts[: i + 1]), known)
         if i == len(parts) - 1:
             try:
                 node[part] = yaml.safe_load(text)
@@ -278,14 +328,21 @@ def _get(obj: typing.Any, dotted: str) -> typing.Any:
 
 
 def _constrained_fields(obj: typing.Any, prefix: str = "") -> typing.Iterator[
-        tuple[str, typing.Any, dataclasses.Field]]:
-    """(dotted name, value, field) of every field with a range or choices, nested included."""
+        tuple[str, typing.Any, Range | tuple[str, ...]]]:
+    """(dotted name, value, allowed range or choices) of every constrained field, nested
+    included."""
+    if isinstance(obj, MultibodyPlantConfig):
+        for name, (allowed, _) in PLANT_FIELDS.items():
+            if allowed is not None:
+                yield f"{prefix}{name}", getattr(obj, name), allowed
+        return
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         name = f"{prefix}{f.name}"
         if "range" in f.metadata or "choices" in f.metadata:
-            yield name, value, f
-        elif dataclasses.is_dataclass(value) and not isinstance(value, _OPAQUE):
+            yield name, value, f.metadata.get("range") or f.metadata["choices"]
+        elif isinstance(value, MultibodyPlantConfig) or (
+                dataclasses.is_dataclass(value) and not isinstance(value, _OPAQUE)):
             yield from _constrained_fields(value, f"{name}.")
         elif isinstance(value, list):
             for i, entry in enumerate(value):
@@ -295,13 +352,11 @@ def _constrained_fields(obj: typing.Any, prefix: str = "") -> typing.Iterator[
 
 def validate(scenario: Scenario, where: str) -> None:
     """Check every numeric range and choice; raise UserError naming the field."""
-    for name, value, f in _constrained_fields(scenario):
-        allowed = f.metadata.get("range")
-        if allowed is not None and not allowed.contains(value):
+    for name, value, allowed in _constrained_fields(scenario):
+        if isinstance(allowed, Range) and not allowed.contains(value):
             raise UserError(f"{where}: {name} = {value} is outside {allowed}")
-        choices = f.metadata.get("choices")
-        if choices is not None and value not in choices:
-            shown = ", ".join(repr(c) if c == "" else c for c in choices)
+        if isinstance(allowed, tuple) and value not in allowed:
+            shown = ", ".join(repr(c) if c == "" else c for c in allowed)
             raise UserError(f"{where}: {name} = {value!r}; allowed: {shown}")
     if scenario.airbag.initial_depth_m >= scenario.airbag.strap_length_m:
         raise UserError(f"{where}: airbag.initial_depth_m must be < airbag.strap_length_m")
@@ -344,6 +399,17 @@ def schema_rows(schema: type = Scenario, prefix: str = "") -> list[tuple[str, st
     hints = _field_types(schema)
     for f in dataclasses.fields(schema):
         name, hint = f"{prefix}{f.name}", hints[f.name]
+        if hint is MultibodyPlantConfig:
+            rows.append((name, "", "", comments.get(f.name, "")))
+            defaults = default_plant_config()
+            for key, (allowed, text) in PLANT_FIELDS.items():
+                value = getattr(defaults, key)
+                shown = repr(value) if isinstance(value, str) else (
+                    f"{value:g}" if isinstance(value, float) else str(value).lower())
+                allowed_text = (", ".join(repr(c) for c in allowed) if isinstance(allowed, tuple)
+                                else str(allowed or ""))
+                rows.append((f"{name}.{key}", shown, allowed_text, text))
+            continue
         item = typing.get_args(hint)[0] if typing.get_origin(hint) is list else None
         nested = hint if dataclasses.is_dataclass(hint) else item
         if nested is not None and dataclasses.is_dataclass(nested) and nested not in _OPAQUE:
@@ -412,4 +478,6 @@ def scenario_parameters(scenario: Scenario) -> dict[str, typing.Any]:
     """The scenario as a plain dict (for summary.json); directives kept as YAML text."""
     out = dataclasses.asdict(dataclasses.replace(scenario, directives=[]))
     out["directives"] = [str(d) for d in scenario.directives]
+    out["plant"] = {f.name: getattr(scenario.plant, f.name)
+                    for f in MultibodyPlantConfig.__fields__}
     return out

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
@@ -79,15 +79,6 @@ class Models:
     occupant: Occupant | None
 
 
-def add_plant(builder: DiagramBuilder, scenario: Scenario):
-    """The discrete plant and its scene graph, hydroelastic contact with point fallback."""
-    return AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=scenario.time_step_s,
-                             discrete_contact_approximation=scenario.discrete_contact_approximation,
-                             contact_model="hydroelastic_with_fallback"),
-        builder)
-
-
 def add_directives(plant, scenario: Scenario) -> Parser:
     """The fixture and interior of the scenario's model directives; the parser for the rest."""
     parser = Parser(plant)
@@ -110,7 +101,7 @@ def finalize(plant, mount, scenario: Scenario) -> None:
 def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
     """The plant stages of :func:`build_diagram`: plant, directives, bag panels, occupant,
     finalize (also the bare plant of ``tools/benchmark.py``)."""
-    plant, scene_graph = add_plant(builder, scenario)
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     parser = add_directives(plant, scenario)
     mount = _frame(plant, scenario.airbag.mount_frame)
     bag = add_bag_panels(plant, scene_graph, mount, scenario)
@@ -130,7 +121,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     if occupant is not None:
         add_occupant_systems(builder, plant, occupant)
         occupant_load = add_bag_load_on_occupant(builder, plant, bag, occupant.instance, airbag)
-    loggers = add_loggers(builder, plant, bag, airbag, occupant_load, scenario.time_step_s)
+    loggers = add_loggers(builder, plant, bag, airbag, occupant_load, plant.time_step())
     visualizer = (add_visualizer(builder, plant, models.scene_graph, bag, airbag, meshcat,
                                  publish_period_s or 1 / 64) if meshcat is not None else None)
     return Built(builder.Build(), plant, models.scene_graph, bag, airbag.gas, loggers,

@@ -4,7 +4,7 @@
 # scenarios/heidelberg.py moves the occupant away in 2 cm steps.
 dummy: human_50m
 duration_s: 0.08
-time_step_s: 5.0e-5
+plant: {time_step: 5.0e-5}
 directives:
 - add_model: {name: fixture, file: package://oopdrake/sdf/heidelberg_fixture.sdf}
 - add_weld: {parent: world, child: fixture::seat}

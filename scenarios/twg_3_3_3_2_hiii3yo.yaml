@@ -4,7 +4,7 @@
 # front of the torso. The child settles for 0.1 s before the inflator fires.
 dummy: hiii_3yo
 duration_s: 0.2
-time_step_s: 5.0e-5
+plant: {time_step: 5.0e-5}
 directives:
 - add_directives: {file: package://oopdrake/directives/vehicle_interior.dmd.yaml}
 occupant:

@@ -5,7 +5,7 @@
 # inflator fires.
 dummy: hiii_6yo
 duration_s: 0.2
-time_step_s: 5.0e-5
+plant: {time_step: 5.0e-5}
 directives:
 - add_directives: {file: package://oopdrake/directives/vehicle_interior.dmd.yaml}
 - add_model: {name: booster, file: package://oopdrake/sdf/booster_cushion.sdf}

@@ -4,7 +4,7 @@
 # deploying forward) strikes her right side. She settles for 0.1 s before the inflator fires.
 dummy: sid2s
 duration_s: 0.2
-time_step_s: 5.0e-5
+plant: {time_step: 5.0e-5}
 directives:
 - add_directives: {file: package://oopdrake/directives/vehicle_interior.dmd.yaml}
 # An 8 cm positioning spacer on the cushion raises her until her first thoracic rib is level

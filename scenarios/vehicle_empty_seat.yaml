@@ -5,7 +5,7 @@
 # occupant blocks the bag at once, so whether a bag design is in place in time to restrain
 # is judged here, in the seat it would restrain an occupant from.
 duration_s: 0.06
-time_step_s: 5.0e-5
+plant: {time_step: 5.0e-5}
 directives:
 - add_directives: {file: package://oopdrake/directives/vehicle_interior.dmd.yaml}
 airbag:

@@ -45,11 +45,16 @@ def test_set_overrides_nested_fields():
     ("airbag.panel_rows=0", "airbag.panel_rows"),
     ("airbag.panel_cols=0", "airbag.panel_cols"),
     ("duration_s=0", "duration_s"),
-    ("time_step_s=0.1", "time_step_s"),
+    ("plant.time_step=0.1", "plant.time_step"),
     ("airbag.nonsense=1", "airbag.nonsense"),
     ("nonsense=1", "nonsense"),
     ("airbag.mass_flow_scale=abc", "mass_flow_scale"),
-    ("discrete_contact_approximation=euler", "discrete_contact_approximation"),
+    ("plant.discrete_contact_approximation=euler", "plant.discrete_contact_approximation"),
+    ("plant.contact_model=magic", "plant.contact_model"),
+    ("plant.use_sampled_output_ports=3", "plant.use_sampled_output_ports"),
+    ("plant.stiction_tolerance=0", "plant.stiction_tolerance"),
+    ("plant.nonsense=1", "plant.nonsense"),
+    ("time_step_s=1e-4", "it is now plant.time_step"),
     ("dummyless", "dotted.key=value"),
 ])
 def test_bad_values_are_user_errors_naming_the_field(override, message):
@@ -159,12 +164,31 @@ def test_cli_out_that_is_a_file_is_a_user_error(tmp_path, capsys):
     assert target.read_text() == "keep me"
 
 
+def test_the_plant_is_drakes_config_with_this_projects_defaults():
+    """``plant`` is Drake's MultibodyPlantConfig: every one of its fields is settable and has
+    its allowed values here (a field a newer Drake adds fails this test until it does), the
+    ones a file leaves out keep the project's defaults, and the run's plant gets them."""
+    from pydrake.multibody.plant import MultibodyPlantConfig
+
+    from oopdrake.scenario import PLANT_FIELDS, scenario_parameters
+
+    assert set(PLANT_FIELDS) == {f.name for f in MultibodyPlantConfig.__fields__}
+    s = load_scenario(FREE, ["plant.time_step=1e-4"])
+    assert isinstance(s.plant, MultibodyPlantConfig)
+    assert (s.plant.time_step, s.plant.discrete_contact_approximation,
+            s.plant.contact_model) == (1e-4, "similar", "hydroelastic_with_fallback")
+    assert scenario_parameters(s)["plant"]["time_step"] == 1e-4
+    from oopdrake.simulate import build_diagram
+
+    assert build_diagram(s).plant.time_step() == 1e-4
+
+
 def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
     """YAML 1.1 reads 1e-4 as a string; a scenario field that wants a number gets 1e-4."""
     path = tmp_path / "s.yaml"
-    path.write_text("time_step_s: 1e-4\nairbag: {module_pose: {xyz_m: [1e-3, 0, 2]}}\n")
+    path.write_text("plant: {time_step: 1e-4}\nairbag: {module_pose: {xyz_m: [1e-3, 0, 2]}}\n")
     s = load_scenario(path, ["duration_s=5e-2"])
-    assert (s.time_step_s, s.duration_s) == (1e-4, 5e-2)
+    assert (s.plant.time_step, s.duration_s) == (1e-4, 5e-2)
     assert s.airbag.module_pose.xyz_m == [1e-3, 0.0, 2.0]
 
 

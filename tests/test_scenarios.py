@@ -187,7 +187,7 @@ def _hiii3yo_corner(levels: tuple[float, float, float]) -> dict:
     a, b, c = levels
     return run_scenario(load_scenario(
         ROOT / "scenarios" / "twg_3_3_3_2_hiii3yo.yaml",
-        ["duration_s=0.14", "time_step_s=1e-4", "airbag.panel_rows=6", "airbag.panel_cols=8",
+        ["duration_s=0.14", "plant.time_step=1e-4", "airbag.panel_rows=6", "airbag.panel_cols=8",
          f"airbag.mass_flow_scale={a}", f"airbag.strap_length_m={b}",
          f"airbag.fabric_permeability={c}"])).metrics
 

@@ -23,7 +23,7 @@ def test_the_settle_key_ignores_only_what_acts_from_the_fire_time():
                                          "airbag.fabric_permeability=0.01"])
     assert simulate.settle_key(base) == simulate.settle_key(design)
     for other in (["airbag.fire_time_s=0.09"], ["occupant.pose.xyz_m=[0.22, 0.268, 0.433]"],
-                  ["airbag.panel_rows=8"], ["time_step_s=1e-4"]):
+                  ["airbag.panel_rows=8"], ["plant.time_step=1e-4"]):
         assert simulate.settle_key(load_scenario(SID, SHORT + other)) != simulate.settle_key(base)
 
 

@@ -70,7 +70,7 @@ CASES = [
     ("C out of range", ["run", FREE, "--set", "airbag.fabric_permeability=1.5"],
      ["airbag.fabric_permeability"]),
     ("duration", ["run", FREE, "--set", "duration_s=-1"], ["duration_s"]),
-    ("time step", ["run", FREE, "--set", "time_step_s=0.01"], ["time_step_s"]),
+    ("time step", ["run", FREE, "--set", "plant.time_step=0.01"], ["plant.time_step"]),
     ("unknown dummy", ["run", "{bad_dummy.yaml}"], ["hiii_10yo", "known"]),
     ("--set unknown field", ["run", FREE, "--set", "airbag.nonsense=1"], ["airbag.nonsense"]),
     ("--set malformed", ["run", FREE, "--set", "duration_s"], ["dotted.key=value"]),

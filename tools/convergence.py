@@ -88,7 +88,7 @@ def run(config: str, dt: float, panels: tuple[int, int], spacing: float = DEFAUL
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
-    overrides = [f"time_step_s={dt}", f"airbag.panel_rows={panels[0]}",
+    overrides = [f"plant.time_step={dt}", f"airbag.panel_rows={panels[0]}",
                  f"airbag.panel_cols={panels[1]}", f"airbag.spill_edge_spacing_m={spacing}",
                  *extra]
     result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml", overrides))

@@ -287,7 +287,7 @@ def expected_cost(parameters: dict[str, Any] | None) -> float:
     solve and the contact problem are ~80 % of a TWG run). 0 for an invalid design point."""
     if parameters is None:
         return 0.0
-    steps = parameters["duration_s"] / parameters["time_step_s"]
+    steps = parameters["duration_s"] / parameters["plant"]["time_step"]
     dummy = parameters.get("dummy") or ""
     return steps * (1 + _collision_geometries(dummy)) if dummy else steps
 
