@@ -1,27 +1,35 @@
-"""Speed of oopdrake: real-time factors, Python overhead, parallel speed-up, memory.
+"""Speed of oopdrake: real-time factors, the default path against the reference, Python
+overhead, parallel speed-up, memory.
 
-    python tools/benchmark.py [--json] [--skip-study]
+    python tools/benchmark.py [--json] [--quick] [--skip-study]
 
 Prints (or, with --json, one JSON object with these keys):
 
-* ``real_time_factor``: {scenario: simulated seconds / wall seconds} for the three TWG
-  scenarios and the Heidelberg 2 cm case, one process, whole run (build, simulate, criteria).
-* ``overhead_ratio``: wall time of the full TWG SID-IIs diagram divided by the same plant (same
-  bodies, contact geometry, time step and step count) stepped without the gas, geometry,
+* ``speedup_vs_reference``: the reference path (``REFERENCE``: each run settles for itself,
+  a 5e-5 s step, the whole duration) over the default path (settle shared, the scenario's own
+  settings) on two design points of one configuration in one process, measured side by side in
+  this run; ``reference_max_rel_change`` is the largest relative change of a metric between
+  the two (0 while the default path is exact).
+* ``real_time_factor``: {scenario: simulated seconds / wall seconds}, one process, whole run
+  (build, simulate, criteria).
+* ``overhead_ratio``: wall time of the full diagram divided by the same plant (same bodies,
+  contact geometry, time step and step count) stepped without the gas, geometry,
   membrane-load, sensor and logger systems; the panels get the full run's panel forces as a
   generalized-force trajectory, so the bag deploys and touches the dummy the same way.
-  Measured side by side in this process.
-* ``settle_sharing_speedup``: two SID-IIs design points run each from t = 0, over the same two
-  with the second started from the first one's settle (the batches' default).
-* ``speedup_2_workers``: the 24-run study (scenarios/paper_doe.yaml) with 1 worker divided by 2
-  workers, same machine, same run (skipped with --skip-study).
+* ``speedup_2_workers``, ``study_wall_s``: a DoE batch with 1 and 2 workers (the 24-run study,
+  scenarios/paper_doe.yaml; skipped with --skip-study).
 * ``peak_rss_mb``: largest resident set of a worker process (MB).
+
+``--quick`` (a few minutes) computes the same keys on a subset: the Heidelberg 2 cm case for
+the real-time factor, the reference and the overhead, and a 2² batch of it (A × B, 4 runs)
+for the workers.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import resource
 import subprocess
 import sys
@@ -31,28 +39,78 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = {
-    "twg_3_3_3_2_hiii3yo": ("scenarios/twg_3_3_3_2_hiii3yo.yaml", []),
-    "twg_3_3_3_5_hiii6yo": ("scenarios/twg_3_3_3_5_hiii6yo.yaml", []),
-    "twg_3_3_3_6_sid2s": ("scenarios/twg_3_3_3_6_sid2s.yaml", []),
-    "heidelberg_2cm": ("scenarios/heidelberg.yaml", []),
+    "twg_3_3_3_2_hiii3yo": "scenarios/twg_3_3_3_2_hiii3yo.yaml",
+    "twg_3_3_3_5_hiii6yo": "scenarios/twg_3_3_3_5_hiii6yo.yaml",
+    "twg_3_3_3_6_sid2s": "scenarios/twg_3_3_3_6_sid2s.yaml",
+    "heidelberg_2cm": "scenarios/heidelberg.yaml",
 }
+#: The reference path: today's settings at the time the benchmark was written (issue 17), each
+#: run settling for itself. The default path may change; this one does not.
+REFERENCE = ("plant.time_step=5e-05",)
+#: Two design points of one configuration (the study's low-A long-strap and high-A short-strap
+#: corners).
+POINTS = (("airbag.mass_flow_scale=1.4", "airbag.strap_length_m=0.5"),
+          ("airbag.mass_flow_scale=9", "airbag.strap_length_m=0.14"))
+#: The workloads of a full and a quick benchmark.
+FULL = {"real_time_factor": tuple(SCENARIOS), "reference": "twg_3_3_3_6_sid2s",
+        "overhead": "twg_3_3_3_6_sid2s", "study": "scenarios/paper_doe.yaml"}
+QUICK = {"real_time_factor": ("heidelberg_2cm",), "reference": "heidelberg_2cm",
+         "overhead": "heidelberg_2cm", "study": None}
+QUICK_DESIGN = """# tools/benchmark.py --quick: a 2^2 batch of the Heidelberg 2 cm case.
+design: full_factorial
+seed: 1
+factors:
+  A: {field: airbag.mass_flow_scale, low: 1.4, high: 9.0}
+  B: {field: airbag.strap_length_m, low: 0.14, high: 0.50}
+configurations: [%s]
+"""
 
 
-def real_time_factors() -> dict[str, float]:
-    """Simulated seconds per wall second of each scenario (whole run)."""
+def real_time_factors(names) -> dict[str, float]:
+    """Simulated seconds per wall second of each scenario (whole run, default path)."""
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
     out = {}
-    for name, (path, overrides) in SCENARIOS.items():
-        scenario = load_scenario(ROOT / path, overrides)
+    for name in names:
+        scenario = load_scenario(ROOT / SCENARIOS[name])
         result = run_scenario(scenario)
         out[name] = scenario.duration_s / result.metrics["wall_time_s"]
     return out
 
 
-def overhead_ratio() -> dict[str, float]:
-    """Full SID-IIs diagram vs the bare plant with the same bodies, contact and loading.
+def speedup_vs_reference(config: str) -> dict[str, float]:
+    """The two design points of ``POINTS`` on the reference path, then on the default path
+    (the first settles, the second branches from it): wall seconds, their ratio and the
+    largest relative change of a metric between the paths."""
+    from oopdrake import simulate
+    from oopdrake.scenario import load_scenario
+
+    path = ROOT / SCENARIOS[config]
+    simulate._SETTLED.clear()
+    start = time.perf_counter()
+    reference = [simulate.run_scenario(load_scenario(path, [*REFERENCE, *point])).metrics
+                 for point in POINTS]
+    reference_s = time.perf_counter() - start
+    start = time.perf_counter()
+    default = [simulate.run_scenario(load_scenario(path, list(point)), share_settle=True).metrics
+               for point in POINTS]
+    default_s = time.perf_counter() - start
+    change = 0.0
+    for ref, new in zip(reference, default, strict=True):
+        for key, value in ref.items():
+            other = new.get(key)
+            if key == "wall_time_s" or not isinstance(value, float) or not isinstance(
+                    other, float) or not (math.isfinite(value) and math.isfinite(other)):
+                continue
+            if value != other:
+                change = max(change, abs(other - value) / max(abs(value), 1e-12))
+    return {"reference_s": reference_s, "default_s": default_s,
+            "speedup": reference_s / default_s, "max_rel_change": change}
+
+
+def overhead_ratio(config: str) -> dict[str, float]:
+    """Full diagram of ``config`` vs the bare plant with the same bodies, contact and loading.
 
     The bare plant gets the panel forces of the full run (pressure × area + straps,
     recomputed from its logged channels) as a zero-order-hold generalized-force trajectory
@@ -74,7 +132,7 @@ def overhead_ratio() -> dict[str, float]:
         collect_channels,
     )
 
-    scenario = load_scenario(ROOT / "scenarios/twg_3_3_3_6_sid2s.yaml")
+    scenario = load_scenario(ROOT / SCENARIOS[config])
     built = build_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.Initialize()
@@ -110,37 +168,21 @@ def overhead_ratio() -> dict[str, float]:
     return {"full_s": full, "bare_plant_s": bare, "ratio": full / bare}
 
 
-def settle_sharing(config: str = "twg_3_3_3_6_sid2s") -> dict[str, float]:
-    """Two design points of one configuration in one process, each run from t = 0 against the
-    second started from the first one's settle (``share_settle``): wall seconds and the ratio
-    (the reference path over the default one)."""
-    from oopdrake import simulate
-    from oopdrake.scenario import load_scenario
-
-    points = (["airbag.mass_flow_scale=1.4", "airbag.strap_length_m=0.5"],
-              ["airbag.mass_flow_scale=9", "airbag.strap_length_m=0.14"])
-    path = ROOT / "scenarios" / f"{config}.yaml"
-    start = time.perf_counter()
-    for overrides in points:
-        simulate.run_scenario(load_scenario(path, overrides))
-    reference = time.perf_counter() - start
-    simulate._SETTLED.clear()
-    start = time.perf_counter()
-    for overrides in points:
-        simulate.run_scenario(load_scenario(path, overrides), share_settle=True)
-    shared = time.perf_counter() - start
-    return {"per_run_settle_s": reference, "shared_settle_s": shared,
-            "speedup": reference / shared}
-
-
-def study_speedup() -> dict[str, float]:
-    """Wall time of the 24-run study with 1 and 2 workers; largest worker RSS."""
+def study_speedup(design: str | None) -> dict[str, float]:
+    """Wall time of a batch with 1 and 2 workers (``design``, or the quick 2² Heidelberg
+    batch); largest worker RSS."""
     times = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:
+            if design is None:
+                path = Path(tmp) / "quick_doe.yaml"
+                path.write_text(QUICK_DESIGN % (ROOT / SCENARIOS["heidelberg_2cm"]),
+                                encoding="utf-8")
+            else:
+                path = ROOT / design
             start = time.perf_counter()
             subprocess.run([sys.executable, "-m", "oopdrake.cli", "doe",
-                            str(ROOT / "scenarios/paper_doe.yaml"), "--out", f"{tmp}/study",
+                            str(path), "--out", f"{tmp}/study",
                             "--workers", str(workers), "--no-report", "--quiet"],
                            check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
             times[workers] = time.perf_counter() - start
@@ -152,19 +194,28 @@ def study_speedup() -> dict[str, float]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--skip-study", action="store_true", help="skip the 2 × 24-run study")
+    parser.add_argument("--quick", action="store_true",
+                        help="the same keys on a subset (a few minutes)")
+    parser.add_argument("--skip-study", action="store_true", help="skip the 1- and 2-worker batch")
     args = parser.parse_args()
-    result: dict = {"real_time_factor": real_time_factors()}
-    sharing = settle_sharing()
-    result["settle_sharing_speedup"] = sharing["speedup"]
-    result["settle_sharing_detail_s"] = {k: v for k, v in sharing.items() if k != "speedup"}
-    overhead = overhead_ratio()
+    work = QUICK if args.quick else FULL
+    result: dict = {"mode": "quick" if args.quick else "full"}
+    reference = speedup_vs_reference(work["reference"])
+    result["speedup_vs_reference"] = reference["speedup"]
+    result["reference_max_rel_change"] = reference["max_rel_change"]
+    result["reference_detail_s"] = {"config": work["reference"],
+                                    "reference_s": reference["reference_s"],
+                                    "default_s": reference["default_s"]}
+    result["real_time_factor"] = real_time_factors(work["real_time_factor"])
+    overhead = overhead_ratio(work["overhead"])
     result["overhead_ratio"] = overhead["ratio"]
-    result["overhead_detail_s"] = {k: v for k, v in overhead.items() if k != "ratio"}
+    result["overhead_detail_s"] = {"config": work["overhead"],
+                                   **{k: v for k, v in overhead.items() if k != "ratio"}}
     if not args.skip_study:
-        study = study_speedup()
+        study = study_speedup(work["study"])
         result["speedup_2_workers"] = study["speedup"]
-        result["study_wall_s"] = {"1": study["wall_1_worker_s"], "2": study["wall_2_workers_s"]}
+        result["study_wall_s"] = {"design": work["study"] or "quick 2² Heidelberg",
+                                  "1": study["wall_1_worker_s"], "2": study["wall_2_workers_s"]}
         result["peak_rss_mb"] = study["peak_rss_mb"]
     else:
         result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
