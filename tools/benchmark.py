@@ -15,7 +15,7 @@ Prints (or, with --json, one JSON object with these keys):
 * ``overhead_ratio``: wall time of the full diagram divided by the same plant (same bodies,
   contact geometry, time step and step count) stepped without the gas, geometry,
   membrane-load, sensor and logger systems; the panels get the full run's panel forces as a
-  generalized-force trajectory, so the bag deploys and touches the dummy the same way.
+  trajectory into their actuators, so the bag deploys and touches the dummy the same way.
 * ``speedup_2_workers``, ``study_wall_s``: a DoE batch with 1 and 2 workers (the 24-run study,
   scenarios/paper_doe.yaml; skipped with --skip-study).
 * ``peak_rss_mb``: largest resident set of a worker process (MB).
@@ -113,7 +113,7 @@ def overhead_ratio(config: str) -> dict[str, float]:
     """Full diagram of ``config`` vs the bare plant with the same bodies, contact and loading.
 
     The bare plant gets the panel forces of the full run (pressure × area + straps,
-    recomputed from its logged channels) as a zero-order-hold generalized-force trajectory
+    recomputed from its logged channels) as a zero-order-hold trajectory into their actuators
     (a C++ TrajectorySource): the same deployment and contact, without the Python gas,
     geometry, membrane-load and sensor systems and the loggers.
     """
@@ -152,14 +152,12 @@ def overhead_ratio(config: str) -> dict[str, float]:
     builder = DiagramBuilder()
     models = add_models(builder, scenario)
     plant, bag = models.plant, models.bag
-    generalized = np.zeros((plant.num_velocities(), len(p)))
-    for i, joint in enumerate(bag.joints):
-        generalized[joint.velocity_start(), :] = panel_forces[:, i]
+    forces = panel_forces.T  # one row per panel actuator, one column per sample
     times = channels["time_s"].to_numpy()
     source = builder.AddSystem(TrajectorySource(
         PiecewisePolynomial.ZeroOrderHold(np.append(times, times[-1] + 1.0),
-                                          np.hstack([generalized, generalized[:, -1:]]))))
-    builder.Connect(source.get_output_port(), plant.get_applied_generalized_force_input_port())
+                                          np.hstack([forces, forces[:, -1:]]))))
+    builder.Connect(source.get_output_port(), plant.get_actuation_input_port(bag.model_instance))
     bare_sim = Simulator(builder.Build())
     bare_sim.Initialize()
     start = time.perf_counter()

@@ -5,9 +5,10 @@ scenario welds to a wall or a seat back. Two small LeafSystems close the loop wi
 
 * :class:`BagGeometry`  panel state, side-wall lobes (+ contact results) → volume, dV/dt,
   leaking fabric area, the contact patch on each panel
-* :class:`MembraneLoad` gauge pressure, panel state and lobes → ExternallyAppliedSpatialForce
-  per panel (pressure × panel area, the lobes' pressure on the edge panels, the face tension and
-  the elastic strap that limits each panel's travel)
+* :class:`MembraneLoad` gauge pressure, panel state and lobes → the axial force on every
+  panel (pressure × panel area, the lobes' pressure on the edge panels, the face tension and
+  the elastic strap that limits each panel's travel), one vector into the bag's actuation
+  input (a joint actuator per panel)
 
 A third, :class:`oopdrake.bag.spill.SideWallSpill`, holds the lobes a blocked bag spreads
 into sideways (``oopdrake.bag.spill``).
@@ -36,11 +37,9 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
     CalcContactFrictionFromSurfaceProperties,
     CoulombFriction,
-    ExternallyAppliedSpatialForce,
     MultibodyPlant,
 )
 from pydrake.multibody.tree import (
@@ -223,6 +222,7 @@ def add_bag(
             f"panel_{i}_joint", rail, body.body_frame(), [0.0, 0.0, 1.0],
             pos_lower_limit=layout.min_depth_m))
         joint.set_default_translation(layout.initial_depth_m)
+        plant.AddJointActuator(f"panel_{i}_load", joint)  # the membrane load (MembraneLoad)
         joints.append(joint)
         if contact.rigid:
             X_BG, shape = RigidTransform(), plate
@@ -439,7 +439,7 @@ def stable_face_tension_n_per_m(layout: BagLayout, membrane: MembraneProperties,
 
 
 class MembraneLoad(LeafSystem):
-    """Gauge pressure and panel state → spatial force on every panel along the deployment axis.
+    """Gauge pressure and panel state → the force on every panel along the deployment axis.
 
     Force on panel i (N, along module +z): (p − p_amb)·(A_panel + ∂V_lobes/∂q_i) + strap_i +
     tension_i, where the lobes are the side walls a blocked face spreads
@@ -449,12 +449,14 @@ class MembraneLoad(LeafSystem):
     the tension is the face's pull towards its neighbours (:func:`face_tension_forces_n`) with
     T = (p − p_amb)·R, at most :func:`stable_face_tension_n_per_m` of the plant's step.
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``spill_state``. Output:
-    ``spatial_forces``.
+    ``panel_forces_n`` (n, N), for the bag's actuation input port: each panel's prismatic joint
+    has an actuator (:func:`add_bag`), so the forces enter the plant as one generalized-force
+    vector rather than n spatial forces a step.
     The module frame must not move (welded to the world directly or through welds).
     """
 
-    def __init__(self, plant: MultibodyPlant, handles: BagHandles, ambient_pressure_pa: float,
-                 deployment_axis_W: np.ndarray) -> None:
+    def __init__(self, plant: MultibodyPlant, handles: BagHandles,
+                 ambient_pressure_pa: float) -> None:
         super().__init__()
         layout, membrane = handles.layout, handles.membrane
         self._n = layout.n_panels
@@ -463,23 +465,14 @@ class MembraneLoad(LeafSystem):
         self._strap = layout.strap_length_m
         self._k = panel_strap_stiffness_n_per_m(layout, membrane)
         self._c = 2.0 * membrane.strap_damping_ratio * math.sqrt(self._k * handles.panel_mass_kg)
-        self._axis = np.array(deployment_axis_W, dtype=float)  # copy: may view a temporary
         self._radius = membrane.face_tension_radius_m
         self._coupling = FaceCoupling.of(layout)
         self._spill = handles.spill
         self._max_tension = stable_face_tension_n_per_m(layout, membrane, plant.time_step())
-        self._forces = []
-        for body in handles.panel_bodies(plant):
-            f = ExternallyAppliedSpatialForce()
-            f.body_index = body.index()
-            f.p_BoBq_B = np.zeros(3)
-            self._forces.append(f)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make(list(self._forces)), self._calc)
-        self._zero = np.zeros(3)
+        self.DeclareVectorOutputPort("panel_forces_n", self._n, self._calc)
 
     def face_tension_n_per_m(self, pressure_pa: np.ndarray | float) -> np.ndarray:
         """Laplace tension of the face, N/m, for absolute pressures (before the stability cap)."""
@@ -510,6 +503,4 @@ class MembraneLoad(LeafSystem):
         x = self._state.Eval(context)
         forces = self.panel_forces_n(float(self._pressure.Eval(context)[0]),
                                      x[: self._n], x[self._n:], self._lobes.Eval(context))
-        for f, fi in zip(self._forces, forces, strict=True):
-            f.F_Bq_W = SpatialForce(self._zero, fi * self._axis)
-        output.set_value(self._forces)
+        output.SetFromVector(forces)

@@ -105,8 +105,7 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
         layout.volume_m3(np.full(layout.n_panels, layout.initial_depth_m)), step_s))
     p_amb = gas.model.p.ambient_pressure_pa
     geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
-    load = builder.AddNamedSystem("membrane_load", MembraneLoad(
-        plant, bag, p_amb, X_WM.rotation().col(2)))
+    load = builder.AddNamedSystem("membrane_load", MembraneLoad(plant, bag, p_amb))
     mount_ids = plant.GetCollisionGeometriesForBody(mount.body())
     spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
         bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], p_amb, step_s))
@@ -128,8 +127,8 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     # Gas → load → plant: pressure, face tension and straps on the panels.
     builder.Connect(gas.GetOutputPort("pressure_pa"), load.GetInputPort("pressure_pa"))
     builder.Connect(panel_state, load.GetInputPort("panel_state"))
-    builder.Connect(load.GetOutputPort("spatial_forces"),
-                    plant.get_applied_spatial_force_input_port())
+    builder.Connect(load.GetOutputPort("panel_forces_n"),
+                    plant.get_actuation_input_port(bag.model_instance))
     return AirbagSystems(gas, geometry, load, spill, X_WM)
 
 
