@@ -41,20 +41,36 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
+from pydrake.geometry import Box, Capsule, Ellipsoid, QueryObject, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem
 
 from oopdrake.bag.layout import BagLayout
+from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
 
 #: Default spacing of the points along the footprint edge at which the spill tests whether an
 #: obstacle holds the edge, m (numerical choice: 2 mm, a tenth of the smallest body radius the
 #: bag meets; independent of the panel grid; 1 and 4 mm move the 3yo's metrics by < 0.6 %).
 EDGE_SAMPLE_SPACING_M = 0.002
-#: A ray from an edge point is held when it comes this close to an obstacle, m; sphere tracing
+#: A ray from an edge point is held when it comes this close to an obstacle, m. Rays are cast
+#: in closed form on boxes, capsules, ellipsoids and spheres (:mod:`oopdrake.bag.raycast`); a
+#: scene with any other obstacle shape is sphere-traced on the scene graph's point query, which
 #: gives up after so many steps (a grazing ray), counting the point as free.
 RAY_HIT_TOLERANCE_M = 0.5e-3
 RAY_MAX_STEPS = 24
+
+
+def obstacle_primitive(shape) -> tuple | None:
+    """(kind, parameters) of a shape the closed-form ray cast handles, else None."""
+    if isinstance(shape, Capsule):
+        return "capsule", (shape.radius(), 0.5 * shape.length())
+    if isinstance(shape, Box):
+        return "box", (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
+    if isinstance(shape, Ellipsoid):
+        return "ellipsoid", (np.array([shape.a(), shape.b(), shape.c()]),)
+    if isinstance(shape, Sphere):
+        return "ellipsoid", (np.full(3, shape.radius()),)
+    return None
 
 
 def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
@@ -225,16 +241,24 @@ class SideWallSpill(LeafSystem):
     its edge is tested at points ``EDGE_SAMPLE_SPACING_M`` apart along the footprint edge, at
     the face (depth q): a point is held once a ray from it along the deployment axis meets an
     obstacle (any geometry but ``ignored_geometry_ids``, the bag's panels and its mount)
-    within the strap length.
+    within the strap length. ``obstacles`` ({geometry id: shape} of the scene's other
+    proximity geometries) lets the rays be cast in closed form when every one is a box,
+    capsule, ellipsoid or sphere; without it, or with any other shape, they are sphere-traced.
     """
 
     def __init__(self, geometry: SpillGeometry, X_WM: RigidTransform, ignored_geometry_ids,
-                 ambient_pressure_pa: float, period_s: float) -> None:
+                 ambient_pressure_pa: float, period_s: float,
+                 obstacles: dict | None = None) -> None:
         super().__init__()
         self.geometry = geometry
         self._X_WM = X_WM
         self._axis = X_WM.rotation().col(2).copy()
         self._ignored = set(ignored_geometry_ids)
+        primitives = ({gid: obstacle_primitive(shape) for gid, shape in obstacles.items()
+                       if gid not in self._ignored} if obstacles is not None else None)
+        #: (geometry id, kind, parameters) of every obstacle, or None to sphere-trace.
+        self._primitives = (None if primitives is None or None in primitives.values()
+                            else [(gid, *kind) for gid, kind in primitives.items()])
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
@@ -258,13 +282,38 @@ class SideWallSpill(LeafSystem):
         query = self._query.Eval(context)
         q = q_m[g.panel[g.sample_segment[tested]]]
         starts = self._X_WM.multiply(np.column_stack([g.sample_xy_m[tested], q]).T).T
-        for s, p_W, reach in zip(tested, starts, g.strap_length_m - q, strict=True):
-            held_now[s] = self._ray_hits(query, p_W, reach)
+        reach = g.strap_length_m - q
+        if self._primitives is None:
+            for s, p_W, r in zip(tested, starts, reach, strict=True):
+                held_now[s] = self._ray_hits(query, p_W, r)
+        else:
+            held_now[tested] = self.rays_hit(query, starts, reach)
         return held_now
+
+    def rays_hit(self, query: QueryObject, starts_W: np.ndarray,
+                 reach_m: np.ndarray) -> np.ndarray:
+        """Whether each ray from ``starts_W`` along the deployment axis comes within
+        ``RAY_HIT_TOLERANCE_M`` of an obstacle within ``reach_m``, in closed form."""
+        tol = RAY_HIT_TOLERANCE_M
+        length = np.maximum(reach_m, 0.0)
+        hit = np.zeros(len(starts_W), dtype=bool)
+        for gid, kind, params in self._primitives:
+            X_WG = query.GetPoseInWorld(gid)
+            R = X_WG.rotation().matrix()
+            p_G = (starts_W - X_WG.translation()[None, :]) @ R  # rows: R_GW·(p − p_WG)
+            d_G = R.T @ self._axis
+            if kind == "capsule":
+                hit |= capsule_hits(p_G, d_G, length, *params, tol)
+            elif kind == "box":
+                hit |= box_hits(p_G, d_G, length, *params, tol)
+            else:
+                hit |= ellipsoid_hits(p_G, d_G, length, *params, tol)
+        return hit & (reach_m > -tol)
 
     def _ray_hits(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> bool:
         """Whether the ray from p_W along the deployment axis meets an obstacle within
-        ``reach_m`` (sphere tracing on the obstacles' signed distance)."""
+        ``reach_m`` (sphere tracing on the obstacles' signed distance; for scenes with shapes
+        the closed form lacks)."""
         t = 0.0
         for _ in range(RAY_MAX_STEPS):
             found = [r.distance for r in

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import GeometrySet, Role
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
@@ -107,8 +108,12 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
     load = builder.AddNamedSystem("membrane_load", MembraneLoad(plant, bag, p_amb))
     mount_ids = plant.GetCollisionGeometriesForBody(mount.body())
+    inspector = scene_graph.model_inspector()
+    proximity = inspector.GetGeometryIds(GeometrySet(inspector.GetAllGeometryIds()),
+                                         Role.kProximity)
     spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
-        bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], p_amb, step_s))
+        bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], p_amb, step_s,
+        obstacles={gid: inspector.GetShape(gid) for gid in proximity}))
     panel_state = plant.get_state_output_port(bag.model_instance)
     # Plant → spill: which edge the obstacles hold, given the panels and the patches on them.
     builder.Connect(scene_graph.get_query_output_port(), spill.GetInputPort("geometry_query"))
