@@ -20,9 +20,9 @@ Prints (or, with --json, one JSON object with these keys):
   scenarios/paper_doe.yaml; skipped with --skip-study).
 * ``peak_rss_mb``: largest resident set of a worker process (MB).
 
-``--quick`` (a few minutes) computes the same keys on a subset: the Heidelberg 2 cm case for
-the real-time factor, the reference and the overhead, and a 2² batch of it (A × B, 4 runs)
-for the workers.
+``--quick`` (under 5 minutes) computes the same keys on a subset: the Heidelberg 2 cm case cut
+25 ms after firing (the chest's peak, ``QUICK_CUT``) for the real-time factor, the reference
+and the overhead, and a 2-run batch of it (A low and high) for the workers.
 """
 
 from __future__ import annotations
@@ -38,11 +38,15 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The quick workload's cut: the Heidelberg case to 25 ms after firing, s.
+QUICK_CUT = ("duration_s=0.045",)
+#: name → (scenario file, overrides).
 SCENARIOS = {
-    "twg_3_3_3_2_hiii3yo": "scenarios/twg_3_3_3_2_hiii3yo.yaml",
-    "twg_3_3_3_5_hiii6yo": "scenarios/twg_3_3_3_5_hiii6yo.yaml",
-    "twg_3_3_3_6_sid2s": "scenarios/twg_3_3_3_6_sid2s.yaml",
-    "heidelberg_2cm": "scenarios/heidelberg.yaml",
+    "twg_3_3_3_2_hiii3yo": ("scenarios/twg_3_3_3_2_hiii3yo.yaml", ()),
+    "twg_3_3_3_5_hiii6yo": ("scenarios/twg_3_3_3_5_hiii6yo.yaml", ()),
+    "twg_3_3_3_6_sid2s": ("scenarios/twg_3_3_3_6_sid2s.yaml", ()),
+    "heidelberg_2cm": ("scenarios/heidelberg.yaml", ()),
+    "heidelberg_2cm_25ms": ("scenarios/heidelberg.yaml", QUICK_CUT),
 }
 #: The reference path: today's settings at the time the benchmark was written (issue 17), each
 #: run settling for itself. The default path may change; this one does not.
@@ -54,15 +58,15 @@ POINTS = (("airbag.mass_flow_scale=1.4", "airbag.strap_length_m=0.5"),
 #: The workloads of a full and a quick benchmark.
 FULL = {"real_time_factor": tuple(SCENARIOS), "reference": "twg_3_3_3_6_sid2s",
         "overhead": "twg_3_3_3_6_sid2s", "study": "scenarios/paper_doe.yaml"}
-QUICK = {"real_time_factor": ("heidelberg_2cm",), "reference": "heidelberg_2cm",
-         "overhead": "heidelberg_2cm", "study": None}
-QUICK_DESIGN = """# tools/benchmark.py --quick: a 2^2 batch of the Heidelberg 2 cm case.
+QUICK = {"real_time_factor": ("heidelberg_2cm_25ms",), "reference": "heidelberg_2cm_25ms",
+         "overhead": "heidelberg_2cm_25ms", "study": None}
+QUICK_DESIGN = """# tools/benchmark.py --quick: 2 runs of the Heidelberg 2 cm case, cut short.
 design: full_factorial
 seed: 1
 factors:
   A: {field: airbag.mass_flow_scale, low: 1.4, high: 9.0}
-  B: {field: airbag.strap_length_m, low: 0.14, high: 0.50}
 configurations: [%s]
+overrides: [%s]
 """
 
 
@@ -73,7 +77,8 @@ def real_time_factors(names) -> dict[str, float]:
 
     out = {}
     for name in names:
-        scenario = load_scenario(ROOT / SCENARIOS[name])
+        path, overrides = SCENARIOS[name]
+        scenario = load_scenario(ROOT / path, overrides)
         result = run_scenario(scenario)
         out[name] = scenario.duration_s / result.metrics["wall_time_s"]
     return out
@@ -86,15 +91,16 @@ def speedup_vs_reference(config: str) -> dict[str, float]:
     from oopdrake import simulate
     from oopdrake.scenario import load_scenario
 
-    path = ROOT / SCENARIOS[config]
+    path, cut = SCENARIOS[config]
+    path = ROOT / path
     simulate._SETTLED.clear()
     start = time.perf_counter()
-    reference = [simulate.run_scenario(load_scenario(path, [*REFERENCE, *point])).metrics
+    reference = [simulate.run_scenario(load_scenario(path, [*cut, *REFERENCE, *point])).metrics
                  for point in POINTS]
     reference_s = time.perf_counter() - start
     start = time.perf_counter()
-    default = [simulate.run_scenario(load_scenario(path, list(point)), share_settle=True).metrics
-               for point in POINTS]
+    default = [simulate.run_scenario(load_scenario(path, [*cut, *point]),
+                                     share_settle=True).metrics for point in POINTS]
     default_s = time.perf_counter() - start
     change = 0.0
     for ref, new in zip(reference, default, strict=True):
@@ -132,7 +138,8 @@ def overhead_ratio(config: str) -> dict[str, float]:
         collect_channels,
     )
 
-    scenario = load_scenario(ROOT / SCENARIOS[config])
+    path, overrides = SCENARIOS[config]
+    scenario = load_scenario(ROOT / path, overrides)
     built = build_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.Initialize()
@@ -167,14 +174,15 @@ def overhead_ratio(config: str) -> dict[str, float]:
 
 
 def study_speedup(design: str | None) -> dict[str, float]:
-    """Wall time of a batch with 1 and 2 workers (``design``, or the quick 2² Heidelberg
+    """Wall time of a batch with 1 and 2 workers (``design``, or the quick 2-run Heidelberg
     batch); largest worker RSS."""
     times = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:
             if design is None:
                 path = Path(tmp) / "quick_doe.yaml"
-                path.write_text(QUICK_DESIGN % (ROOT / SCENARIOS["heidelberg_2cm"]),
+                scenario, cut = SCENARIOS["heidelberg_2cm_25ms"]
+                path.write_text(QUICK_DESIGN % (ROOT / scenario, ", ".join(cut)),
                                 encoding="utf-8")
             else:
                 path = ROOT / design
@@ -212,7 +220,7 @@ def main() -> int:
     if not args.skip_study:
         study = study_speedup(work["study"])
         result["speedup_2_workers"] = study["speedup"]
-        result["study_wall_s"] = {"design": work["study"] or "quick 2² Heidelberg",
+        result["study_wall_s"] = {"design": work["study"] or "quick 2-run Heidelberg",
                                   "1": study["wall_1_worker_s"], "2": study["wall_2_workers_s"]}
         result["peak_rss_mb"] = study["peak_rss_mb"]
     else:
