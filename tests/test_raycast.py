@@ -84,8 +84,8 @@ def _margins(kind: str, points: np.ndarray, params) -> np.ndarray:
 ])
 def test_closed_form_matches_a_densely_sampled_segment(kind, fn, params):
     """2000 random segments aimed near the shape: the closed form says hit exactly when some of
-    4001 points along the segment lie in the grown shape (segments that only graze it, within 1e-4 of its
-    surface, are left out: the sampling cannot decide them)."""
+    4001 points along the segment lie in the grown shape (segments that only graze it, within
+    1e-4 of its surface, are left out: the sampling cannot decide them)."""
     rng = np.random.default_rng(7)
     n = 2000
     starts = rng.uniform(-0.25, 0.25, (n, 3))
