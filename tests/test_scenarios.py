@@ -161,7 +161,7 @@ def test_sid2s_bag_loads_her_ribs_not_her_arm(twg_runs):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known disagreement since the side-wall spill (issue 16): her nominal ribs deflect 16.6 mm "
+    "known disagreement since the side-wall spill (issue 16): her nominal ribs deflect 16.5 mm "
     "at 2.3 m/s, under the cadavers' 3.7 m/s (5.8 m/s as a column): the lobes open along the "
     "whole edge her torso holds, 2.2 L. README 'Known limitations', docs/fidelity.md"))
 def test_sid2s_ribs_deflect_at_the_rate_of_a_struck_cadaver_thorax(twg_runs):
