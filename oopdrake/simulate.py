@@ -51,11 +51,15 @@ class Built:
     plant: object
     scene_graph: object
     bag: BagHandles
-    gas: AirbagGas
+    airbag: AirbagSystems
     loggers: dict[str, tuple[VectorLogSink, tuple[str, ...]]]
     visualizer: object | None = None
     occupant: Occupant | None = None
-    airbag: AirbagSystems | None = None
+
+    @property
+    def gas(self) -> AirbagGas:
+        """The bag's gas system."""
+        return self.airbag.gas
 
 
 @dataclass
@@ -124,8 +128,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     loggers = add_loggers(builder, plant, bag, airbag, occupant_load, plant.time_step())
     visualizer = (add_visualizer(builder, plant, models.scene_graph, bag, airbag, meshcat,
                                  publish_period_s or 1 / 64) if meshcat is not None else None)
-    return Built(builder.Build(), plant, models.scene_graph, bag, airbag.gas, loggers,
-                 visualizer, occupant, airbag)
+    return Built(builder.Build(), plant, models.scene_graph, bag, airbag, loggers,
+                 visualizer, occupant)
 
 
 def add_loggers(builder: DiagramBuilder, plant, bag: BagHandles, airbag: AirbagSystems,

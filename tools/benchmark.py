@@ -129,7 +129,6 @@ def overhead_ratio(config: str) -> dict[str, float]:
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
-    from oopdrake.bag.membrane import MembraneLoad
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import (
         add_models,
@@ -148,8 +147,7 @@ def overhead_ratio(config: str) -> dict[str, float]:
     advance_folded_then_fired(simulator, built.plant, built.bag, fire, end)
     full = time.perf_counter() - start
     channels = collect_channels(built, simulator.get_context())
-    load = built.diagram.GetSubsystemByName("membrane_load")
-    assert isinstance(load, MembraneLoad)
+    load = built.airbag.load
     n = built.bag.layout.n_panels
     q = channels[[f"panel_{i}_travel_m" for i in range(n)]].to_numpy()
     v = channels[[f"panel_{i}_velocity_mps" for i in range(n)]].to_numpy()

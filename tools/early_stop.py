@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from oopdrake.bag.occupant_load import BagLoadOnOccupant, load_metrics  # noqa: E402
+from oopdrake.gas.model import AMBIENT_PRESSURE_PA  # noqa: E402
 from oopdrake.occupant import dummies  # noqa: E402
 from oopdrake.occupant.criteria import injury_metrics  # noqa: E402
 
@@ -35,7 +36,6 @@ VENTED_GAUGE_PA = 1000.0
 QUIET_S = 0.010
 #: … at least this long after firing, s.
 MIN_AFTER_FIRE_S = 0.040
-AMBIENT_PA = 101325.0
 
 
 def metrics_of(spec, channels: pd.DataFrame, fire_s: float) -> dict[str, float]:
@@ -62,7 +62,7 @@ def largest_change(full: dict[str, float], cut: dict[str, float]) -> tuple[float
 def event_over_s(channels: pd.DataFrame, fire_s: float) -> float:
     """First time the rule says the event is over (inf if never)."""
     t = channels["time_s"].to_numpy()
-    gauge = channels["bag_pressure_pa"].to_numpy() - AMBIENT_PA
+    gauge = channels["bag_pressure_pa"].to_numpy() - AMBIENT_PRESSURE_PA
     push = channels[list(BagLoadOnOccupant.CHANNELS)].to_numpy().max(axis=1) > 0.0
     last_push = np.maximum.accumulate(np.where(push, t, -np.inf))
     over = ((t >= fire_s + MIN_AFTER_FIRE_S) & (gauge < VENTED_GAUGE_PA)

@@ -61,15 +61,16 @@ RAY_MAX_STEPS = 24
 
 
 def obstacle_primitive(shape) -> tuple | None:
-    """(kind, parameters) of a shape the closed-form ray cast handles, else None."""
+    """(closed-form ray test, its shape parameters) for a shape :mod:`oopdrake.bag.raycast`
+    handles, else None."""
     if isinstance(shape, Capsule):
-        return "capsule", (shape.radius(), 0.5 * shape.length())
+        return capsule_hits, (shape.radius(), 0.5 * shape.length())
     if isinstance(shape, Box):
-        return "box", (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
+        return box_hits, (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
     if isinstance(shape, Ellipsoid):
-        return "ellipsoid", (np.array([shape.a(), shape.b(), shape.c()]),)
+        return ellipsoid_hits, (np.array([shape.a(), shape.b(), shape.c()]),)
     if isinstance(shape, Sphere):
-        return "ellipsoid", (np.full(3, shape.radius()),)
+        return ellipsoid_hits, (np.full(3, shape.radius()),)
     return None
 
 
@@ -256,9 +257,9 @@ class SideWallSpill(LeafSystem):
         self._ignored = set(ignored_geometry_ids)
         primitives = ({gid: obstacle_primitive(shape) for gid, shape in obstacles.items()
                        if gid not in self._ignored} if obstacles is not None else None)
-        #: (geometry id, kind, parameters) of every obstacle, or None to sphere-trace.
+        #: (geometry id, ray test, parameters) of every obstacle, or None to sphere-trace.
         self._primitives = (None if primitives is None or None in primitives.values()
-                            else [(gid, *kind) for gid, kind in primitives.items()])
+                            else [(gid, *test) for gid, test in primitives.items()])
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
@@ -297,17 +298,11 @@ class SideWallSpill(LeafSystem):
         tol = RAY_HIT_TOLERANCE_M
         length = np.maximum(reach_m, 0.0)
         hit = np.zeros(len(starts_W), dtype=bool)
-        for gid, kind, params in self._primitives:
+        for gid, test, params in self._primitives:
             X_WG = query.GetPoseInWorld(gid)
             R = X_WG.rotation().matrix()
             p_G = (starts_W - X_WG.translation()[None, :]) @ R  # rows: R_GW·(p − p_WG)
-            d_G = R.T @ self._axis
-            if kind == "capsule":
-                hit |= capsule_hits(p_G, d_G, length, *params, tol)
-            elif kind == "box":
-                hit |= box_hits(p_G, d_G, length, *params, tol)
-            else:
-                hit |= ellipsoid_hits(p_G, d_G, length, *params, tol)
+            hit |= test(p_G, R.T @ self._axis, length, *params, tol)
         return hit & (reach_m > -tol)
 
     def _ray_hits(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> bool:
