@@ -6,7 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
+from oopdrake.bag.raycast import (
+    box_entry,
+    box_hits,
+    capsule_entry,
+    capsule_hits,
+    ellipsoid_entry,
+    ellipsoid_hits,
+)
 
 TOL = 0.5e-3
 X = np.array([1.0, 0.0, 0.0])
@@ -106,6 +113,39 @@ def test_closed_form_matches_a_densely_sampled_segment(kind, fn, params):
     assert np.array_equal(hits[clear], expected[clear])
 
 
+@pytest.mark.parametrize(("kind", "fn", "params"), [
+    ("capsule", capsule_entry, (0.04, 0.08)),
+    ("capsule", capsule_entry, (0.05, 0.0)),  # a sphere
+    ("box", box_entry, (np.array([0.03, 0.06, 0.09]),)),
+    ("ellipsoid", ellipsoid_entry, (np.array([0.09, 0.05, 0.03]),)),
+])
+def test_entry_distance_is_the_first_sampled_point_inside(kind, fn, params):
+    """2000 random rays: where a ray enters the grown shape is where a dense sampling along it
+    first finds a point inside (to the sampling step), 0 from a start inside, and inf for
+    a ray that no sample inside 0.6 m finds."""
+    rng = np.random.default_rng(11)
+    n, reach, count = 2000, 0.6, 6001
+    step = reach / (count - 1)
+    t = np.linspace(0.0, reach, count)
+    starts = rng.uniform(-0.25, 0.25, (n, 3))
+    entered = 0
+    for i in range(n):
+        aim = rng.uniform(-0.07, 0.07, 3) - starts[i]
+        d = aim / np.linalg.norm(aim)
+        entry = fn(starts[i:i + 1], d, *params, TOL)[0]
+        margin = _margins(kind, starts[i] + t[:, None] * d, params)
+        inside = np.flatnonzero(margin <= 0.0)
+        if inside.size == 0:
+            if np.min(np.abs(margin)) > 1e-4:  # not a graze the sampling cannot decide
+                assert entry == np.inf or entry > reach - step
+            continue
+        entered += 1
+        assert entry == pytest.approx(t[inside[0]], abs=step)
+        if inside[0] == 0:
+            assert entry == 0.0
+    assert 300 < entered < n - 300
+
+
 def test_closed_form_agrees_with_the_scene_point_query():
     """In the SID-IIs vehicle scene (boxes, capsules, ellipsoids), 600 random rays from the
     bag's side: wherever the closed form and sphere tracing on Drake's point query disagree,
@@ -134,6 +174,13 @@ def test_closed_form_agrees_with_the_scene_point_query():
     starts = built.airbag.X_WM.multiply(local.T).T
     reach = rng.uniform(0.0, 0.5, n)
     closed = spill.rays_hit(query, starts, reach)
+    # Skipping the obstacles clear of the rays' box changes no entry within the reach.
+    every = spill.ray_entries(query, starts)
+    culled = spill.ray_entries(query, starts, float(reach.max()))
+    within = every <= reach.max()
+    assert within.sum() > 100
+    assert np.array_equal(culled[within], every[within])
+    assert np.all(culled[~within] > reach.max())
     traced = np.array([spill._ray_hits(query, p, r) for p, r in zip(starts, reach, strict=True)])
     assert closed.sum() > 100
     assert not np.any(traced & ~closed)
