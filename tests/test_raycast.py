@@ -174,13 +174,13 @@ def test_closed_form_agrees_with_the_scene_point_query():
     starts = built.airbag.X_WM.multiply(local.T).T
     reach = rng.uniform(0.0, 0.5, n)
     closed = spill.rays_hit(query, starts, reach)
-    # Skipping the obstacles clear of the rays' box changes no entry within the reach.
-    every = spill.ray_entries(query, starts)
-    culled = spill.ray_entries(query, starts, float(reach.max()))
-    within = every <= reach.max()
-    assert within.sum() > 100
-    assert np.array_equal(culled[within], every[within])
-    assert np.all(culled[~within] > reach.max())
+    # Skipping the obstacles clear of the rays' box changes no answer, also for a bundle of
+    # short rays near the bag, where most of the scene is skipped.
+    assert np.array_equal(spill.rays_hit(query, starts, reach, cull=False), closed)
+    near = built.airbag.X_WM.multiply(np.column_stack([local[:, :2] * 0.5, local[:, 2] * 0.3]).T).T
+    short = reach * 0.2
+    assert np.array_equal(spill.rays_hit(query, near, short),
+                          spill.rays_hit(query, near, short, cull=False))
     traced = np.array([spill._ray_hits(query, p, r) for p, r in zip(starts, reach, strict=True)])
     assert closed.sum() > 100
     assert not np.any(traced & ~closed)

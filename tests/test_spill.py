@@ -59,21 +59,16 @@ def _geometry_and_state(seed: int = 5) -> tuple[SpillGeometry, np.ndarray, np.nd
     layout = BagLayout(rows=4, cols=5, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25)
     rng = np.random.default_rng(seed)
-    held = rng.uniform(0.0, 1.0, geometry.n_samples) < 0.6  # some segments partly, some not
-    state = geometry.state_of(rng.uniform(0.0, 1.0, geometry.n), rng.uniform(-50.0, 50.0,
-                              geometry.n), held=held,
-                              gap_m=np.where(held, rng.uniform(0.0, 0.05, geometry.n_samples), 0),
-                              gap_rate_mps=np.where(held, rng.uniform(-2.0, 2.0,
-                                                                      geometry.n_samples), 0))
-    q = rng.uniform(0.0, 0.12, layout.n_panels)
+    state = np.concatenate([rng.uniform(0.0, 1.0, geometry.n),
+                            rng.uniform(-50.0, 50.0, geometry.n)])
+    q = rng.uniform(0.0, L, layout.n_panels)
     v = rng.uniform(-5.0, 5.0, layout.n_panels)
     return geometry, state, q, v
 
 
 def test_lobe_loads_are_the_pressure_work_of_their_volume():
-    """Δp·∂V/∂q on each panel and dV/dt both match finite differences of the lobes' volume
-    (the edge points' depths move with their panel and their gaps' rates), so the gas's p·dV
-    work is the work the lobes do on the panels and on themselves."""
+    """Δp·∂V/∂q on each panel and dV/dt both match finite differences of the lobes' volume,
+    so the gas's p·dV work is the work the lobes do on the panels and on themselves."""
     geometry, state, q, v = _geometry_and_state()
     grad = geometry.volume_gradient_m2(state, q)
     h = 1e-7
@@ -85,40 +80,11 @@ def test_lobe_loads_are_the_pressure_work_of_their_volume():
     assert np.count_nonzero(grad) > 0
     dt = 1e-8
     phi, rate = geometry.split(state)
-    held = geometry.held(state)
-    gap, gap_rate = geometry.gap_m(state)
-    ahead, behind = (geometry.state_of(phi + k * dt * rate, rate, geometry.cap(state), held,
-                                       gap + k * dt * gap_rate, gap_rate) for k in (1, -1))
+    ahead = np.concatenate([phi + dt * rate, rate])
+    behind = np.concatenate([phi - dt * rate, rate])
     numeric = (geometry.volume_m3(ahead, q + dt * v) - geometry.volume_m3(behind, q - dt * v)) / (
         2 * dt)
     assert geometry.dvdt_m3_per_s(state, q, v) == pytest.approx(numeric, rel=1e-6)
-    assert np.any(gap_rate != 0.0)
-
-
-def test_a_lobe_is_as_thick_as_the_gap_from_mount_to_obstacle_whatever_its_panel_depth():
-    """An obstacle at 9 cm from the mount in front of the corner panel's edge: however far
-    back its (coarse) edge panel was stopped, the lobe there is 9 cm thick, because each edge
-    point measures its own gap to the obstacle; its volume and load follow g(9 cm)."""
-    layout = BagLayout(rows=4, cols=5, strap_length_m=L)
-    geometry = SpillGeometry.of(layout, 0.25)
-    corner = geometry.panel == 0
-    held = corner[geometry.sample_segment]
-    obstacle_m = 0.09
-    volumes, loads = [], []
-    for depth in (0.03, 0.06, 0.09):
-        q = np.full(layout.n_panels, depth)
-        gap = np.where(held, obstacle_m - depth, np.nan)
-        state = geometry.state_of()
-        for _ in range(400):  # 20 ms at 60 kPa: the corner's lobes open to their caps
-            state = geometry.step(state, q, held, 60e3, 5e-5, gap)
-        assert np.allclose(geometry.sample_depth_m(state, q)[held], obstacle_m)
-        volumes.append(geometry.volume_m3(state, q))
-        loads.append(geometry.volume_gradient_m2(state, q)[0])
-    g = lobe_area_m2_per_m(np.array([obstacle_m]), L)[0]
-    f = lobe_contact_width_m(np.array([obstacle_m]), L)[0]
-    corner_edge_m = geometry.edge_m[corner].sum()
-    assert volumes == pytest.approx([g * corner_edge_m] * 3, rel=1e-9)
-    assert loads == pytest.approx([f * corner_edge_m] * 3, rel=1e-9)
 
 
 def test_a_lobe_opens_only_where_its_edge_is_held_and_stays_open():
@@ -142,7 +108,7 @@ def test_a_lobe_opens_only_where_its_edge_is_held_and_stays_open():
     assert np.all(geometry.split(state)[0][corner] == 1.0)
     assert np.array_equal(geometry.held(state), held)
     # The fabric draws an open lobe shut as its face edge reaches the strap length.
-    full = geometry.state_of(phi=1.0)
+    full = np.concatenate([np.ones(geometry.n), np.zeros(geometry.n)])
     depths = [geometry.volume_m3(full, np.full(layout.n_panels, d))
               for d in (2 * L / math.pi, 0.9 * L, L)]
     assert depths[0] > depths[1] > depths[2] == 0.0

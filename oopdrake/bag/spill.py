@@ -16,31 +16,20 @@ g'(q*) = 0 (an assumption in place of the circular segment, whose slope is unbou
 The strap length thus sets how far a blocked bag spreads round the occupant, and with it the
 volume and the pressure.
 
-One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, c].
-The cap c is the share of the segment's edge that an obstacle holds back: the edge is tested at
-points 2 mm apart along the footprint edge, at the face (its edge panel's depth q), and a point
-is held once a ray from it along the deployment axis meets an obstacle within the strap length
-(the fabric there cannot reach its strap: its side wall is slack). A lobe thus forms along the
-stretch of edge in front of the obstacle, whatever the panel grid: a coarse edge panel touched
-at one end does not open its whole edge, and a body that holds the edge beyond where a coarse
-panel first touches it opens the lobe there too.
-
-The lobe is as thick as the gap between the mount and the obstacle at each held point: its
-edge panel's depth q plus the ray's free run to the obstacle, the gap δ, measured again every
-step (a held point whose ray no longer finds the obstacle keeps its last gap, its fabric moving
-with its panel). A coarse edge panel is stopped where the body first meets any part of it, so
-its own depth is shallower than the gap at its edge; the measured gap takes the grid out of
-the lobe's thickness (issue 16: with the panel's q instead, the 6yo's lobes pressed 5–14 % more
-at 10 × 13 and 6 × 8 than at 14 × 18). Per segment V = l·φ·ḡ, ḡ the mean of g(q + δ) over
-its held points. Its pressure loads are those of the volume it encloses (virtual work), so the
-gas energy balance holds: Δp·l·ḡ on φ, and Δp·l·φ·mean g'(q + δ) on the edge panel's travel,
-which the edge panel's contact carries into the obstacle (an assumption: the lobe presses the
-obstacle beside the panel, and its push reaches it through the panel's contact there; the
-gas's work on a gap that opens as the obstacle moves relative to the panel, Δp·l·φ·g'·δ̇, is
-in dV/dt but not in the panel's load). The lobe's moving fabric is its side-wall strip, μ·l·L,
-swinging out over L/2. A free bag never spills: an edge is tested only while its edge panel
-touches something, and a held point stays held (an open lobe is a pressurised volume until the
-fabric draws it shut, q + δ → L, whether or not the obstacle still holds it); the calibrated
+One lobe per boundary edge of each boundary panel (a segment), open by a fraction φ ∈ [0, c]:
+V = Σ l·φ·g(q). The cap c is the share of the segment's edge that an obstacle holds back: the
+edge is tested at points 2 mm apart along the footprint edge, at the face (its edge panel's
+depth q), and a point is held once a ray from it along the deployment axis meets an obstacle
+within the strap length (the fabric there cannot reach its strap: its side wall is slack).
+A lobe thus forms along the stretch of edge in front of the obstacle, whatever the panel grid:
+a coarse edge panel touched at one end does not open its whole edge, and a body that holds the
+edge beyond where a coarse panel first touches it opens the lobe there too. Its pressure
+loads are those of the volume it encloses (virtual work), so the gas energy balance holds:
+Δp·l·g(q) on φ, and Δp·l·φ·g'(q) on the edge panel's travel, which the edge panel's contact
+carries into the obstacle. The lobe's moving fabric is its side-wall
+strip, μ·l·L, swinging out over L/2. A free bag never spills: an edge is tested only while its
+edge panel touches something, and a held point stays held (an open lobe is a pressurised volume
+until the fabric draws it shut, q → L, whether or not the obstacle still holds it); the calibrated
 form, the 3.44 L column, holds until the bag meets an obstacle. Assumptions and their reasons
 are in ``models/README.md`` (section "Airbag: side-wall spill").
 """
@@ -57,7 +46,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem
 
 from oopdrake.bag.layout import BagLayout
-from oopdrake.bag.raycast import box_entry, capsule_entry, ellipsoid_entry
+from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
 
 #: Default spacing of the points along the footprint edge at which the spill tests whether an
 #: obstacle holds the edge, m (numerical choice: 2 mm, a tenth of the smallest body radius the
@@ -72,22 +61,22 @@ RAY_MAX_STEPS = 24
 
 
 def obstacle_primitive(shape) -> tuple | None:
-    """(closed-form ray entry distance, its shape parameters) for a shape
-    :mod:`oopdrake.bag.raycast` handles, else None."""
+    """(closed-form ray test, its shape parameters) for a shape :mod:`oopdrake.bag.raycast`
+    handles, else None."""
     if isinstance(shape, Capsule):
-        return capsule_entry, (shape.radius(), 0.5 * shape.length())
+        return capsule_hits, (shape.radius(), 0.5 * shape.length())
     if isinstance(shape, Box):
-        return box_entry, (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
+        return box_hits, (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
     if isinstance(shape, Ellipsoid):
-        return ellipsoid_entry, (np.array([shape.a(), shape.b(), shape.c()]),)
+        return ellipsoid_hits, (np.array([shape.a(), shape.b(), shape.c()]),)
     if isinstance(shape, Sphere):
-        return capsule_entry, (shape.radius(), 0.0)
+        return ellipsoid_hits, (np.full(3, shape.radius()),)
     return None
 
 
 def bounding_radius_m(shape) -> float:
-    """Radius of a sphere round a box, capsule, ellipsoid or sphere's origin holding it and
-    the ray hit tolerance round it, m."""
+    """Radius of a sphere round a box, capsule, ellipsoid or sphere's origin that holds it
+    grown by the ray hit tolerance (with a margin of as much again), m."""
     if isinstance(shape, Capsule):
         reach = shape.radius() + 0.5 * shape.length()
     elif isinstance(shape, Box):
@@ -125,8 +114,7 @@ def lobe_contact_width_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SpillGeometry:
-    """The lobes of a layout: edge panel, edge length and moving mass of each segment, and the
-    edge points at which an obstacle's hold on the edge and its gap to the face are measured."""
+    """The lobes of a layout: edge panel, edge length and moving mass of each segment."""
 
     #: Index of the boundary panel each segment belongs to.
     panel: np.ndarray
@@ -181,21 +169,9 @@ class SpillGeometry:
 
     @property
     def state_size(self) -> int:
-        """Length of the state vector: per segment the opening φ, its rate and its cap c, then
-        per edge point whether it has been held back (0 or 1), its gap (m) and the gap's rate
-        (m/s); see :meth:`state_of`."""
-        return 3 * self.n + 3 * self.n_samples
-
-    def state_of(self, phi=0.0, rate=0.0, cap=0.0, held=False, gap_m=0.0,
-                 gap_rate_mps=0.0) -> np.ndarray:
-        """A state vector from its parts (scalars are broadcast): per segment the opening φ
-        (–), its rate (1/s) and its cap (–); per edge point whether it is held, the gap between
-        the edge panel's face and the obstacle along the deployment axis there (m) and its
-        rate (m/s)."""
-        n, s = self.n, self.n_samples
-        return np.concatenate([np.broadcast_to(np.asarray(x, float), (k,)) for x, k in (
-            (phi, n), (rate, n), (cap, n), (np.asarray(held, float), s), (gap_m, s),
-            (gap_rate_mps, s))])
+        """Length of the state vector: opening φ, its rate and its cap c per segment, then
+        whether each edge sample point has been held back (0 or 1)."""
+        return 3 * self.n + self.n_samples
 
     def split(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The state vector's opening φ (–) and its rate (1/s) per segment."""
@@ -207,108 +183,64 @@ class SpillGeometry:
 
     def held(self, state: np.ndarray) -> np.ndarray:
         """Whether each edge sample point has been held back by an obstacle (S, bool)."""
-        return state[3 * self.n: 3 * self.n + self.n_samples] > 0.5
+        return state[3 * self.n:] > 0.5
 
-    def gap_m(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each edge point's gap from its edge panel's face to the obstacle along the
-        deployment axis (S, m), and the gap's rate (S, m/s)."""
-        s = 3 * self.n + self.n_samples
-        return state[s: s + self.n_samples], state[s + self.n_samples:]
+    def _g(self, q_m: np.ndarray) -> np.ndarray:
+        return lobe_area_m2_per_m(q_m[self.panel], self.strap_length_m)
 
-    def sample_depth_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
-        """The lobe's thickness at each edge point (S, m): the edge panel's travel plus the gap,
-        i.e. the distance from the mount to the obstacle there."""
-        return q_m[self.panel[self.sample_segment]] + self.gap_m(state)[0]
-
-    def _held_mean(self, state: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """Per segment, the mean of a per-point quantity over its held points (over all its
-        points where none is held yet)."""
-        held = self.held(state).astype(float)
-        seg = self.sample_segment
-        any_held = np.bincount(seg, weights=held, minlength=self.n) > 0.0
-        w = np.where(any_held[seg], held, 1.0)
-        return (np.bincount(seg, weights=w * values, minlength=self.n)
-                / np.bincount(seg, weights=w, minlength=self.n))
-
-    def _g(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
-        """Each segment's mean lobe cross-section ḡ over its held stretch, m² / m."""
-        depth = self.sample_depth_m(state, q_m)
-        return self._held_mean(state, lobe_area_m2_per_m(depth, self.strap_length_m))
-
-    def _dg(self, state: np.ndarray, q_m: np.ndarray, rate_mps: np.ndarray | None = None
-            ) -> np.ndarray:
-        """Each segment's mean g'(depth) over its held stretch (m), or, with the points' depth
-        rates ``rate_mps`` (S), the mean of g'·rate (m²/s per m)."""
-        slope = lobe_contact_width_m(self.sample_depth_m(state, q_m), self.strap_length_m)
-        return self._held_mean(state, slope if rate_mps is None else slope * rate_mps)
+    def _dg(self, q_m: np.ndarray) -> np.ndarray:
+        return lobe_contact_width_m(q_m[self.panel], self.strap_length_m)
 
     def volume_m3(self, state: np.ndarray, q_m: np.ndarray) -> float:
-        """Gas volume of all lobes, Σ l·φ·ḡ, m³."""
+        """Gas volume of all lobes, Σ l·φ·g(q), m³."""
         phi, _ = self.split(state)
-        return float(np.sum(self.edge_m * phi * self._g(state, q_m)))
-
-    def mean_depth_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
-        """Each lobe's mean thickness over its held stretch, m."""
-        return self._held_mean(state, self.sample_depth_m(state, q_m))
+        return float(np.sum(self.edge_m * phi * self._g(q_m)))
 
     def mean_width_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
-        """Each lobe's cross-section over its mean thickness, φ·ḡ/q̄, m (0 where shut)."""
+        """Each lobe's cross-section over its thickness, φ·g(q)/q, m (0 where shut)."""
         phi, _ = self.split(state)
-        q = self.mean_depth_m(state, q_m)
-        return np.where(q > 0.0, phi * self._g(state, q_m) / np.maximum(q, 1e-9), 0.0)
+        q = q_m[self.panel]
+        return np.where(q > 0.0, phi * self._g(q_m) / np.maximum(q, 1e-9), 0.0)
 
     def contact_area_m2(self, state: np.ndarray, q_m: np.ndarray) -> float:
         """Flat parts of the lobes, Σ l·φ·f, m²: where they press the obstacle and the mount."""
         phi, _ = self.split(state)
-        slope = lobe_contact_width_m(self.sample_depth_m(state, q_m), self.strap_length_m)
-        return float(np.sum(self.edge_m * phi * self._held_mean(state, np.maximum(slope, 0.0))))
+        return float(np.sum(self.edge_m * phi * np.maximum(self._dg(q_m), 0.0)))
 
     def dvdt_m3_per_s(self, state: np.ndarray, q_m: np.ndarray, v_mps: np.ndarray) -> float:
-        """Rate of the lobes' volume, m³/s: Σ l·(φ̇·ḡ + φ·mean(g'·(q̇ + gap rate)))."""
+        """Rate of the lobes' volume, m³/s: Σ l·(φ̇·g + φ·g'·q̇)."""
         phi, rate = self.split(state)
-        depth_rate = v_mps[self.panel[self.sample_segment]] + self.gap_m(state)[1]
-        return float(np.sum(self.edge_m * (rate * self._g(state, q_m)
-                                           + phi * self._dg(state, q_m, depth_rate))))
+        return float(np.sum(self.edge_m * (rate * self._g(q_m)
+                                           + phi * self._dg(q_m) * v_mps[self.panel])))
 
     def volume_gradient_m2(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
         """∂V/∂q of the lobes for each panel's travel, m² (× gauge pressure = the load)."""
         phi, _ = self.split(state)
         out = np.zeros(self.n_panels)
-        np.add.at(out, self.panel, self.edge_m * phi * self._dg(state, q_m))
+        np.add.at(out, self.panel, self.edge_m * phi * self._dg(q_m))
         return out
 
     def step(self, state: np.ndarray, q_m: np.ndarray, held_now: np.ndarray,
-             gauge_pa: float, dt_s: float, gap_now_m: np.ndarray | None = None) -> np.ndarray:
+             gauge_pa: float, dt_s: float) -> np.ndarray:
         """The state one period on (semi-implicit Euler, inelastic at shut and at the cap).
 
         ``held_now``: the edge sample points an obstacle holds back now (S, bool); once held a
         point stays held, and the share of its segment's points held is the cap.
-        ``gap_now_m``: the gap measured now at each edge point (S, m; NaN where it was not
-        measured or no obstacle was found, which keeps the last one); none measured if omitted.
         """
         phi, rate = self.split(state)
-        was_held = self.held(state)
-        held = was_held
+        held = self.held(state)
         if self.enabled:
             held = held | np.asarray(held_now, dtype=bool)
-        gap, _ = self.gap_m(state)
-        new_gap = gap
-        if gap_now_m is not None and self.enabled:
-            new_gap = np.where(np.isnan(gap_now_m), gap, gap_now_m)
-        # A point's gap moves the lobe only while it is held; a newly held point joins its
-        # lobe at its measured gap (no rate).
-        gap_rate = np.where(was_held, (new_gap - gap) / dt_s, 0.0)
         cap = self.sample_share(held)
         gate = cap > 0.0
         # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
         inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
-        trial = self.state_of(phi, rate, cap, held, new_gap, gap_rate)
-        drive = gauge_pa * self.edge_m * self._g(trial, q_m)
+        drive = gauge_pa * self.edge_m * self._g(q_m)
         rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
         phi_next = phi + dt_s * rate
         stopped = (phi_next >= cap) | (phi_next <= 0.0)
-        return self.state_of(np.clip(phi_next, 0.0, cap), np.where(stopped, 0.0, rate), cap,
-                             held, new_gap, gap_rate)
+        return np.concatenate([np.clip(phi_next, 0.0, cap), np.where(stopped, 0.0, rate), cap,
+                               held.astype(float)])
 
 
 class SideWallSpill(LeafSystem):
@@ -339,8 +271,8 @@ class SideWallSpill(LeafSystem):
         self._ignored = set(ignored_geometry_ids)
         primitives = ({gid: obstacle_primitive(shape) for gid, shape in obstacles.items()
                        if gid not in self._ignored} if obstacles is not None else None)
-        #: (geometry id, ray entry function, parameters, bounding radius m) of every
-        #: obstacle, or None to sphere-trace.
+        #: (geometry id, ray test, parameters, bounding radius m) of every obstacle, or None
+        #: to sphere-trace.
         self._primitives = (None if primitives is None or None in primitives.values()
                             else [(gid, *test, bounding_radius_m(obstacles[gid]))
                                   for gid, test in primitives.items()])
@@ -356,66 +288,54 @@ class SideWallSpill(LeafSystem):
                                                     AbstractValue.Make(QueryObject()))
         self.DeclareStateOutputPort("state", self._index)
 
-    def observe(self, context: Context, q_m: np.ndarray, held: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray]:
-        """The edge points an obstacle holds back now (S, bool), and the gap to it measured
-        now at each point (S, m; NaN where not measured or nothing found): see the class."""
+    def held_now(self, context: Context, q_m: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """The edge sample points an obstacle holds back now (S, bool; see the class)."""
         g = self.geometry
         held_now = np.zeros(g.n_samples, dtype=bool)
-        gap_now = np.full(g.n_samples, np.nan)
         touching = self._blocked.Eval(context)[g.panel] > 0.0
-        tested = np.flatnonzero((touching[g.sample_segment] & ~held) | held)
+        tested = np.flatnonzero(touching[g.sample_segment] & ~held)
         if not g.enabled or len(tested) == 0:
-            return held_now, gap_now
+            return held_now
         query = self._query.Eval(context)
         q = q_m[g.panel[g.sample_segment[tested]]]
         starts = self._X_WM.multiply(np.column_stack([g.sample_xy_m[tested], q]).T).T
         reach = g.strap_length_m - q
         if self._primitives is None:
-            entry = np.array([self._ray_entry(query, p_W, r)
-                              for p_W, r in zip(starts, reach, strict=True)])
+            for s, p_W, r in zip(tested, starts, reach, strict=True):
+                held_now[s] = self._ray_hits(query, p_W, r)
         else:
-            entry = self.ray_entries(query, starts, float(np.max(reach)))
-        hit = (entry <= np.maximum(reach, 0.0)) & (reach > -RAY_HIT_TOLERANCE_M)
-        held_now[tested] = hit
-        gap_now[tested] = np.where(hit, entry, np.nan)
-        return held_now, gap_now
+            held_now[tested] = self.rays_hit(query, starts, reach)
+        return held_now
 
-    def ray_entries(self, query: QueryObject, starts_W: np.ndarray,
-                    reach_m: float | None = None) -> np.ndarray:
-        """How far each ray from ``starts_W`` along the deployment axis runs before it comes
-        within ``RAY_HIT_TOLERANCE_M`` of an obstacle, m (inf if never), in closed form.
+    def rays_hit(self, query: QueryObject, starts_W: np.ndarray,
+                 reach_m: np.ndarray, cull: bool = True) -> np.ndarray:
+        """Whether each ray from ``starts_W`` along the deployment axis comes within
+        ``RAY_HIT_TOLERANCE_M`` of an obstacle within ``reach_m``, in closed form.
 
-        With ``reach_m`` only entries within it are sought: obstacles whose bounding sphere
-        lies clear of the box round the rays' segments are skipped (most of the occupant).
+        ``cull``: skip the obstacles whose bounding sphere lies clear of the box round the
+        rays' segments (most of the occupant); the answer is the same.
         """
-        entry = np.full(len(starts_W), np.inf)
-        if reach_m is not None:
-            ends = starts_W + max(reach_m, 0.0) * self._axis[None, :]
-            lo = np.minimum(starts_W.min(axis=0), ends.min(axis=0))
-            hi = np.maximum(starts_W.max(axis=0), ends.max(axis=0))
+        tol = RAY_HIT_TOLERANCE_M
+        length = np.maximum(reach_m, 0.0)
+        hit = np.zeros(len(starts_W), dtype=bool)
+        ends = starts_W + length[:, None] * self._axis[None, :]
+        lo = np.minimum(starts_W.min(axis=0, initial=np.inf), ends.min(axis=0, initial=np.inf))
+        hi = np.maximum(starts_W.max(axis=0, initial=-np.inf),
+                        ends.max(axis=0, initial=-np.inf))
         for gid, test, params, radius in self._primitives:
             X_WG = query.GetPoseInWorld(gid)
             p_WG = X_WG.translation()
-            if reach_m is not None and np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > radius:
+            if cull and np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > radius:
                 continue
             R = X_WG.rotation().matrix()
             p_G = (starts_W - p_WG[None, :]) @ R  # rows: R_GW·(p − p_WG)
-            entry = np.minimum(entry, test(p_G, R.T @ self._axis, *params,
-                                           RAY_HIT_TOLERANCE_M))
-        return entry
+            hit |= test(p_G, R.T @ self._axis, length, *params, tol)
+        return hit & (reach_m > -tol)
 
-    def rays_hit(self, query: QueryObject, starts_W: np.ndarray,
-                 reach_m: np.ndarray) -> np.ndarray:
-        """Whether each ray from ``starts_W`` along the deployment axis comes within
-        ``RAY_HIT_TOLERANCE_M`` of an obstacle within ``reach_m``, in closed form."""
-        entry = self.ray_entries(query, starts_W, float(np.max(reach_m, initial=0.0)))
-        return (entry <= np.maximum(reach_m, 0.0)) & (reach_m > -RAY_HIT_TOLERANCE_M)
-
-    def _ray_entry(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> float:
-        """How far the ray from p_W along the deployment axis runs before it meets an obstacle
-        within ``reach_m``, m (inf if not; sphere tracing on the obstacles' signed distance,
-        for scenes with shapes the closed form lacks)."""
+    def _ray_hits(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> bool:
+        """Whether the ray from p_W along the deployment axis meets an obstacle within
+        ``reach_m`` (sphere tracing on the obstacles' signed distance; for scenes with shapes
+        the closed form lacks)."""
         t = 0.0
         for _ in range(RAY_MAX_STEPS):
             found = [r.distance for r in
@@ -423,24 +343,20 @@ class SideWallSpill(LeafSystem):
                                                         reach_m - t + RAY_HIT_TOLERANCE_M)
                      if r.id_G not in self._ignored]
             if not found:
-                return math.inf
+                return False
             d = min(found)
             if d <= RAY_HIT_TOLERANCE_M:
-                return t
+                return True
             t += d
             if t > reach_m:
-                return math.inf
-        return math.inf
-
-    def _ray_hits(self, query: QueryObject, p_W: np.ndarray, reach_m: float) -> bool:
-        """Whether the sphere-traced ray from p_W meets an obstacle within ``reach_m``."""
-        return self._ray_entry(query, p_W, reach_m) <= reach_m
+                return False
+        return False
 
     def _update(self, context: Context, discrete_state) -> EventStatus:
         x = context.get_discrete_state(self._index).get_value()
         q = self._panels.Eval(context)[: self.geometry.n_panels]
         gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
-        held_now, gap_now = self.observe(context, q, self.geometry.held(x))
-        x_next = self.geometry.step(x, q, held_now, gauge, self._period, gap_now)
+        held_now = self.held_now(context, q, self.geometry.held(x))
+        x_next = self.geometry.step(x, q, held_now, gauge, self._period)
         discrete_state.get_mutable_vector(self._index).SetFromVector(x_next)
         return EventStatus.Succeeded()

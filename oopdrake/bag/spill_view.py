@@ -1,9 +1,8 @@
 """Meshcat view of the side-wall lobes: one box per open lobe, in the live view and the replay.
 
 The lobes are gas volume, not bodies, so the scene graph does not draw them. Each is shown as a
-box on the mount beyond its footprint edge: as thick as its mean depth q̄ (mount to obstacle
-along its held edge), as long as its edge, and as wide as its cross-section over that depth
-(φ·ḡ/q̄), so its volume is the lobe's.
+box on the mount beyond its footprint edge: as thick as its edge panel's depth q, as long as
+its edge, and as wide as its cross-section over q (φ·g(q)/q), so its volume is the lobe's.
 """
 
 from __future__ import annotations
@@ -36,7 +35,7 @@ def lobe_boxes(edges: tuple[np.ndarray, np.ndarray, np.ndarray], spill: SpillGeo
     zero width."""
     edge_mid, edge, normal = edges
     width = spill.mean_width_m(state, q_m)
-    depth = np.maximum(spill.mean_depth_m(state, q_m), 0.0)
+    depth = np.maximum(q_m[spill.panel], 0.0)
     centre = np.column_stack([edge_mid + 0.5 * width[:, None] * normal, 0.5 * depth])
     return centre, np.column_stack([width, edge, depth]), normal
 

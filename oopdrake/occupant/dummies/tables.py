@@ -264,7 +264,7 @@ HUMAN_50M = DummyTable(
         ThoraxChannel("rib2", 0.35, 0.50),
         ThoraxChannel("rib1", 0.30, 0.50),
     ),
-    rib_stiffness_n_per_m=8.0e3,
+    rib_stiffness_n_per_m=6.5e3,
     rib_damping_ns_per_m=50.0,
     rib_max_deflection_m=0.110,
     rib_flesh_modulus_pa=8.0e5,
