@@ -36,15 +36,18 @@ def _entry(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.where(first <= hi, first, np.inf)
 
 
+def _quadratic_interval(a, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where a·t² + 2·b·t + c ≤ 0 (a > 0): [lo, hi], empty (inf, −inf) where it never is."""
+    disc = b * b - a * c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    miss = disc < 0.0
+    return np.where(miss, np.inf, (-b - root) / a), np.where(miss, -np.inf, (-b + root) / a)
+
+
 def _sphere_interval(o: np.ndarray, d: np.ndarray, radius_m: float
                      ) -> tuple[np.ndarray, np.ndarray]:
     """Where the rays o + t·d (|d| = 1) are inside the sphere of that radius at the origin."""
-    b = o @ d
-    c = np.einsum("ij,ij->i", o, o) - radius_m * radius_m
-    disc = b * b - c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    miss = disc < 0.0
-    return np.where(miss, np.inf, -b - root), np.where(miss, -np.inf, -b + root)
+    return _quadratic_interval(1.0, o @ d, np.einsum("ij,ij->i", o, o) - radius_m * radius_m)
 
 
 def capsule_entry(p: np.ndarray, d: np.ndarray, radius_m: float, half_length_m: float,
@@ -63,12 +66,7 @@ def capsule_entry(p: np.ndarray, d: np.ndarray, radius_m: float, half_length_m: 
             lo = np.where(c <= 0.0, -np.inf, np.inf)
             hi = np.where(c <= 0.0, np.inf, -np.inf)
         else:
-            b = p[:, 0] * d[0] + p[:, 1] * d[1]
-            disc = b * b - a * c
-            root = np.sqrt(np.maximum(disc, 0.0))
-            miss = disc < 0.0
-            lo = np.where(miss, np.inf, (-b - root) / a)
-            hi = np.where(miss, -np.inf, (-b + root) / a)
+            lo, hi = _quadratic_interval(a, p[:, 0] * d[0] + p[:, 1] * d[1], c)
         if abs(d[2]) <= _TINY:
             inside = np.abs(p[:, 2]) <= h
             hi = np.where(inside, hi, -np.inf)
@@ -104,14 +102,7 @@ def ellipsoid_entry(p: np.ndarray, d: np.ndarray, semi_axes_m: np.ndarray,
     scale = 1.0 / (np.asarray(semi_axes_m, float) + tol_m)
     o = p * scale[None, :]
     v = d * scale
-    a = float(v @ v)
-    b = o @ v
-    c = np.einsum("ij,ij->i", o, o) - 1.0
-    disc = b * b - a * c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    miss = disc < 0.0
-    return _entry(np.where(miss, np.inf, (-b - root) / a),
-                  np.where(miss, -np.inf, (-b + root) / a))
+    return _entry(*_quadratic_interval(float(v @ v), o @ v, np.einsum("ij,ij->i", o, o) - 1.0))
 
 
 def capsule_hits(p: np.ndarray, d: np.ndarray, length_m: np.ndarray, radius_m: float,

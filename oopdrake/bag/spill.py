@@ -61,31 +61,22 @@ RAY_MAX_STEPS = 24
 
 
 def obstacle_primitive(shape) -> tuple | None:
-    """(closed-form ray test, its shape parameters) for a shape :mod:`oopdrake.bag.raycast`
-    handles, else None."""
+    """(closed-form ray test, its shape parameters, the radius m of a sphere round the shape's
+    origin that holds it grown by the ray hit tolerance, with as much again for margin) for a
+    shape :mod:`oopdrake.bag.raycast` handles, else None."""
+    margin = 2.0 * RAY_HIT_TOLERANCE_M
     if isinstance(shape, Capsule):
-        return capsule_hits, (shape.radius(), 0.5 * shape.length())
+        return (capsule_hits, (shape.radius(), 0.5 * shape.length()),
+                shape.radius() + 0.5 * shape.length() + margin)
     if isinstance(shape, Box):
-        return box_hits, (0.5 * np.array([shape.width(), shape.depth(), shape.height()]),)
+        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+        return box_hits, (half,), float(np.linalg.norm(half)) + margin
     if isinstance(shape, Ellipsoid):
-        return ellipsoid_hits, (np.array([shape.a(), shape.b(), shape.c()]),)
+        axes = np.array([shape.a(), shape.b(), shape.c()])
+        return ellipsoid_hits, (axes,), float(axes.max()) + margin
     if isinstance(shape, Sphere):
-        return ellipsoid_hits, (np.full(3, shape.radius()),)
+        return ellipsoid_hits, (np.full(3, shape.radius()),), shape.radius() + margin
     return None
-
-
-def bounding_radius_m(shape) -> float:
-    """Radius of a sphere round a box, capsule, ellipsoid or sphere's origin that holds it
-    grown by the ray hit tolerance (with a margin of as much again), m."""
-    if isinstance(shape, Capsule):
-        reach = shape.radius() + 0.5 * shape.length()
-    elif isinstance(shape, Box):
-        reach = 0.5 * math.sqrt(shape.width() ** 2 + shape.depth() ** 2 + shape.height() ** 2)
-    elif isinstance(shape, Ellipsoid):
-        reach = max(shape.a(), shape.b(), shape.c())
-    else:
-        reach = shape.radius()
-    return reach + 2.0 * RAY_HIT_TOLERANCE_M
 
 
 def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
@@ -274,8 +265,7 @@ class SideWallSpill(LeafSystem):
         #: (geometry id, ray test, parameters, bounding radius m) of every obstacle, or None
         #: to sphere-trace.
         self._primitives = (None if primitives is None or None in primitives.values()
-                            else [(gid, *test, bounding_radius_m(obstacles[gid]))
-                                  for gid, test in primitives.items()])
+                            else [(gid, *test) for gid, test in primitives.items()])
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
