@@ -157,6 +157,9 @@ class OccupantConfig:
     # Side the bag strikes for lateral dummies ("" = the dummy's default): sets the sign of the
     # rib deflection channels (SAE J211: struck-side compression > 0).
     struck_side: str = chosen("", "left", "right", "front")
+    # Scale on the dummy's hydroelastic mesh resolution hints (those of its SDF): below 1 a
+    # finer flesh mesh, above 1 a coarser one (the mesh column of tools/convergence.py).
+    mesh_resolution_scale: float = ranged(1.0, 0.05, 20.0)
 
 
 def default_plant_config() -> MultibodyPlantConfig:

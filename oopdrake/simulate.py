@@ -109,7 +109,7 @@ def add_models(builder: DiagramBuilder, scenario: Scenario) -> Models:
     parser = add_directives(plant, scenario)
     mount = _frame(plant, scenario.airbag.mount_frame)
     bag = add_bag_panels(plant, scene_graph, mount, scenario)
-    occupant = add_occupant(plant, parser, scenario) if scenario.dummy else None
+    occupant = add_occupant(plant, scene_graph, parser, scenario) if scenario.dummy else None
     finalize(plant, mount, scenario)
     return Models(plant, scene_graph, bag, mount, occupant)
 

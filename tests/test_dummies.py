@@ -209,3 +209,49 @@ def test_posture_leaves_spine_and_neck_springs_at_their_neutral() -> None:
     assert dummies.posture_held("knee_joint_l")
     assert not dummies.posture_held("lumbar_lower_flex_joint")
     assert not dummies.posture_held("upper_neck_joint")
+
+
+def _contact_faces_on_bench(name: str, scale: float) -> tuple[int, dict[str, float]]:
+    """Faces of the hydroelastic contact surfaces of a dummy sunk 1 cm into a rigid bench,
+    with its flesh meshes at ``scale`` times the SDF's resolution hints; the hints by name."""
+    from pydrake.geometry import HydroelasticContactRepresentation
+
+    from oopdrake.occupant.placement import scale_mesh_resolution
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="similar"), builder)
+    parser = Parser(plant)
+    model = dummies.add_dummy(plant, parser, name)
+    if scale != 1.0:
+        scale_mesh_resolution(plant, scene_graph, model, scale)
+    h = dummies.get(name).sitting_height_m
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0.0, 0.0, -0.25]),
+                                    Box(0.8 * h, 1.0, 0.5), "bench", _rigid_props())
+    plant.Finalize()
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    plant.SetFreeBodyPose(plant.GetMyContextFromRoot(ctx), plant.GetBodyByName("pelvis", model),
+                          RigidTransform([0.0, 0.0, 0.08 * h - 0.01]))
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+    surfaces = query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon)
+    inspector = query.inspector()
+    hints = {}
+    for index in plant.GetBodyIndices(model):
+        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            props = inspector.GetProximityProperties(gid)
+            if props.HasProperty("hydroelastic", "resolution_hint"):
+                hints[inspector.GetName(gid)] = props.GetProperty("hydroelastic",
+                                                                  "resolution_hint")
+    return sum(s.num_faces() for s in surfaces), hints
+
+
+def test_mesh_resolution_scale_rebuilds_the_flesh_meshes() -> None:
+    """``occupant.mesh_resolution_scale`` scales every flesh hint of the SDF and Drake meshes
+    the flesh again: a coarser mesh touches the bench with fewer contact faces."""
+    faces_1, hints_1 = _contact_faces_on_bench("hiii_3yo", 1.0)
+    faces_4, hints_4 = _contact_faces_on_bench("hiii_3yo", 4.0)
+    assert hints_1 and hints_4.keys() == hints_1.keys()
+    for name, hint in hints_1.items():
+        assert hints_4[name] == pytest.approx(4.0 * hint, rel=1e-12), name
+    assert 0 < faces_4 < faces_1

@@ -3,8 +3,10 @@
     python tools/convergence.py [--out docs/convergence.md] [--workers N] [--set FIELD=VALUE ...]
 
 Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4, 5e-5 (the
-default) and 2.5e-5 s, and at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
-12 × 16, 14 × 18 and 20 × 26 panels. Prints (and writes as Markdown) the relative change of
+default) and 2.5e-5 s, at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
+12 × 16, 14 × 18 and 20 × 26 panels, with the spill's edge points 4, 2 (the default) and 1 mm
+apart, and with the occupant's flesh meshes at 2, 1 (the default), 1/2 and 1/4 times their
+SDF's resolution hints. Prints (and writes as Markdown) the relative change of
 every reported metric against the finest step and against the finest grid, and for metrics
 with an IARV the change in percentage points of the IARV. Tolerances of issue 7: default
 settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
@@ -32,6 +34,10 @@ DEFAULT_GRID = (10, 13)
 #: which it tests whether an obstacle holds the edge, m (finest last).
 EDGE_SPACINGS = (4e-3, 2e-3, 1e-3)
 DEFAULT_EDGE_SPACING = 2e-3
+#: The occupant's flesh meshes: scale on the hydroelastic resolution hints of its SDF
+#: (``occupant.mesh_resolution_scale``; finest last).
+MESH_SCALES = (2.0, 1.0, 0.5, 0.25)
+DEFAULT_MESH_SCALE = 1.0
 #: metric → tolerance of the default settings against the finest (issue 7).
 TOLERANCES = {
     "thorax_deflection_mm": 0.05, "peak_rib_deflection_mm": 0.05,
@@ -88,17 +94,17 @@ PANEL_GRID_NOTE = (
 
 
 def run(config: str, dt: float, panels: tuple[int, int], spacing: float = DEFAULT_EDGE_SPACING,
-        extra: tuple[str, ...] = ()) -> dict:
-    """Metrics of one variant (``spacing``: the spill's edge points, m; ``extra``: further
-    scenario overrides)."""
+        mesh: float = DEFAULT_MESH_SCALE, extra: tuple[str, ...] = ()) -> dict:
+    """Metrics of one variant (``spacing``: the spill's edge points, m; ``mesh``: the scale on
+    the occupant's mesh resolution hints; ``extra``: further scenario overrides)."""
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
     overrides = [f"plant.time_step={dt}", f"airbag.panel_rows={panels[0]}",
                  f"airbag.panel_cols={panels[1]}", f"airbag.spill_edge_spacing_m={spacing}",
-                 *extra]
+                 f"occupant.mesh_resolution_scale={mesh}", *extra]
     result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml", overrides))
-    return {"config": config, "dt": dt, "panels": panels, "spacing": spacing,
+    return {"config": config, "dt": dt, "panels": panels, "spacing": spacing, "mesh": mesh,
             "status": result.status, **result.metrics}
 
 
@@ -174,13 +180,16 @@ def main() -> int:
                         help="scenario override for every variant (repeatable)")
     args = parser.parse_args()
     extra = tuple(args.set)
-    jobs = [(c, dt, DEFAULT_GRID, DEFAULT_EDGE_SPACING) for c in CONFIGS for dt in STEPS]
-    jobs += [(c, DEFAULT_STEP, g, DEFAULT_EDGE_SPACING) for c in CONFIGS for g in GRIDS
+    m0 = DEFAULT_MESH_SCALE
+    jobs = [(c, dt, DEFAULT_GRID, DEFAULT_EDGE_SPACING, m0) for c in CONFIGS for dt in STEPS]
+    jobs += [(c, DEFAULT_STEP, g, DEFAULT_EDGE_SPACING, m0) for c in CONFIGS for g in GRIDS
              if g != DEFAULT_GRID]
-    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, e) for c in CONFIGS for e in EDGE_SPACINGS
+    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, e, m0) for c in CONFIGS for e in EDGE_SPACINGS
              if e != DEFAULT_EDGE_SPACING]
+    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, DEFAULT_EDGE_SPACING, m) for c in CONFIGS
+             for m in MESH_SCALES if m != m0]
     # Longest first, so the pool does not end on one slow run.
-    jobs.sort(key=lambda j: -(j[2][0] * j[2][1]) / j[1])
+    jobs.sort(key=lambda j: -(j[2][0] * j[2][1]) / j[1] / min(1.0, j[4]))
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(run, *zip(*jobs, strict=True), [extra] * len(jobs)))
     grid_name = "{0} × {1}".format
@@ -196,13 +205,16 @@ def main() -> int:
              "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
-    verdict_dt, verdict_grid, verdict_edge, worst = True, True, True, {}
+    verdict_dt, verdict_grid, verdict_edge, verdict_mesh, worst = True, True, True, True, {}
     for config in CONFIGS:
         mine = [r for r in rows if r["config"] == config]
-        plain = [r for r in mine if r["spacing"] == DEFAULT_EDGE_SPACING]
+        meshed = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID
+                  and r["spacing"] == DEFAULT_EDGE_SPACING]
+        plain = [r for r in mine if r["spacing"] == DEFAULT_EDGE_SPACING and r["mesh"] == m0]
         by_dt = [r for r in plain if r["panels"] == DEFAULT_GRID]
         by_grid = [r for r in plain if r["dt"] == DEFAULT_STEP]
-        by_edge = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID]
+        by_edge = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID
+                   and r["mesh"] == m0]
         default = next(r for r in by_dt if r["dt"] == DEFAULT_STEP)
         lines += [f"## {config}", "", f"Time step ({grid_name(*DEFAULT_GRID)} panels; finest "
                   f"{STEPS[-1]:g} s):", ""]
@@ -225,8 +237,16 @@ def main() -> int:
                                    lambda r: f"{1e3 * r['spacing']:g} mm", default)
         verdict_edge &= ok
         lines += rows_edge
+        lines += ["", f"Occupant flesh meshes ({DEFAULT_STEP:g} s, {grid_name(*DEFAULT_GRID)} "
+                  "panels; scale on the SDF's hydroelastic resolution hints, finest "
+                  f"× {MESH_SCALES[-1]:g}):", ""]
+        rows_mesh, ok, _ = compare(meshed, lambda r: r["mesh"] == MESH_SCALES[-1],
+                                   lambda r: -r["mesh"], lambda r: f"× {r['mesh']:g}", default)
+        verdict_mesh &= ok
+        lines += rows_mesh
         walls = ", ".join(f"{r['dt']:g} s {grid_name(*r['panels'])} "
-                          f"{1e3 * r['spacing']:g} mm: {r['wall_time_s']:.1f} s" for r in mine)
+                          f"{1e3 * r['spacing']:g} mm mesh × {r['mesh']:g}: "
+                          f"{r['wall_time_s']:.1f} s" for r in mine)
         lines += ["", f"Wall times: {walls}.", ""]
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
@@ -234,6 +254,8 @@ def main() -> int:
                  f"{'yes' if verdict_dt else 'no (✗)'}.")
     lines.append(f"Default spill edge spacing within tolerance of the finest: "
                  f"{'yes' if verdict_edge else 'no (✗)'}.")
+    lines.append(f"Default flesh meshes within tolerance of the finest: "
+                 f"{'yes' if verdict_mesh else 'no (✗)'}.")
     lines.append(f"Default panel grid within tolerance of the finest: "
                  f"{'yes' if verdict_grid else 'no (✗)'}; largest change of a metric with an "
                  "IARV, in points of the IARV: "

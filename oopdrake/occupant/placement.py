@@ -19,8 +19,9 @@ class Occupant:
     sensors: object | None = None
 
 
-def add_occupant(plant, parser, config, where: str = "occupant") -> Occupant:
-    """Parse the dummy into the plant at the configured pose and joint angles (before Finalize)."""
+def add_occupant(plant, scene_graph, parser, config, where: str = "occupant") -> Occupant:
+    """Parse the dummy into the plant at the configured pose, joint angles and flesh mesh
+    resolution (before Finalize)."""
     from pydrake.multibody.tree import RevoluteJoint
 
     spec = dummies.get(config.dummy)
@@ -43,7 +44,29 @@ def add_occupant(plant, parser, config, where: str = "occupant") -> Occupant:
             raise UserError(f"{where}.joint_positions_deg.{name} = {degrees} is outside the "
                             f"joint's limits [{math.degrees(low):.1f}, {math.degrees(high):.1f}]")
         joint.set_default_angle(angle)
+    if config.occupant.mesh_resolution_scale != 1.0:
+        scale_mesh_resolution(plant, scene_graph, instance, config.occupant.mesh_resolution_scale)
     return Occupant(spec, instance)
+
+
+def scale_mesh_resolution(plant, scene_graph, instance, scale: float) -> int:
+    """Multiply the hydroelastic mesh resolution hint of every collision geometry of a model
+    instance by ``scale`` (before Finalize); returns how many geometries were changed."""
+    from pydrake.geometry import ProximityProperties, RoleAssign
+
+    inspector = scene_graph.model_inspector()
+    changed = 0
+    for index in plant.GetBodyIndices(instance):
+        for geometry_id in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            props = inspector.GetProximityProperties(geometry_id)
+            if props is None or not props.HasProperty("hydroelastic", "resolution_hint"):
+                continue
+            new = ProximityProperties(props)
+            new.UpdateProperty("hydroelastic", "resolution_hint",
+                               scale * props.GetProperty("hydroelastic", "resolution_hint"))
+            scene_graph.AssignRole(plant.get_source_id(), geometry_id, new, RoleAssign.kReplace)
+            changed += 1
+    return changed
 
 
 def add_occupant_systems(builder, plant, occupant: Occupant) -> None:
