@@ -37,8 +37,12 @@ def _rigid_props(mu: float = 0.5) -> ProximityProperties:
     return props
 
 
-def _seated(name: str, time_step_s: float = 1e-3):
-    """Dummy on a rigid bench (top at z = 0, under pelvis and thighs)."""
+def _seated(name: str, time_step_s: float = 1e-3, mesh_scale: float = 1.0,
+            pelvis_clearance_m: float = 0.002):
+    """Dummy on a rigid bench (top at z = 0, under pelvis and thighs); ``mesh_scale`` scales
+    its flesh meshes' resolution hints, ``pelvis_clearance_m`` < 0 sinks it into the bench."""
+    from oopdrake.occupant.placement import scale_mesh_resolution
+
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=time_step_s, discrete_contact_approximation="similar"),
@@ -46,6 +50,8 @@ def _seated(name: str, time_step_s: float = 1e-3):
     parser = Parser(plant)
     parser.SetStrictParsing()
     model = dummies.add_dummy(plant, parser, name)
+    if mesh_scale != 1.0:
+        scale_mesh_resolution(plant, scene_graph, model, mesh_scale)
     h = dummies.get(name).sitting_height_m
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0.0, 0.0, -0.25]),
                                     Box(0.8 * h, 1.0, 0.5), "bench", _rigid_props())
@@ -54,7 +60,7 @@ def _seated(name: str, time_step_s: float = 1e-3):
     ctx = diagram.CreateDefaultContext()
     pc = plant.GetMyContextFromRoot(ctx)
     plant.SetFreeBodyPose(pc, plant.GetBodyByName("pelvis", model),
-                          RigidTransform([0.0, 0.0, 0.08 * h + 0.002]))
+                          RigidTransform([0.0, 0.0, 0.08 * h + pelvis_clearance_m]))
     return diagram, plant, scene_graph, model, ctx
 
 
@@ -216,23 +222,7 @@ def _contact_faces_on_bench(name: str, scale: float) -> tuple[int, dict[str, flo
     with its flesh meshes at ``scale`` times the SDF's resolution hints; the hints by name."""
     from pydrake.geometry import HydroelasticContactRepresentation
 
-    from oopdrake.occupant.placement import scale_mesh_resolution
-
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="similar"), builder)
-    parser = Parser(plant)
-    model = dummies.add_dummy(plant, parser, name)
-    if scale != 1.0:
-        scale_mesh_resolution(plant, scene_graph, model, scale)
-    h = dummies.get(name).sitting_height_m
-    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0.0, 0.0, -0.25]),
-                                    Box(0.8 * h, 1.0, 0.5), "bench", _rigid_props())
-    plant.Finalize()
-    diagram = builder.Build()
-    ctx = diagram.CreateDefaultContext()
-    plant.SetFreeBodyPose(plant.GetMyContextFromRoot(ctx), plant.GetBodyByName("pelvis", model),
-                          RigidTransform([0.0, 0.0, 0.08 * h - 0.01]))
+    _, plant, scene_graph, model, ctx = _seated(name, mesh_scale=scale, pelvis_clearance_m=-0.01)
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
     surfaces = query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon)
     inspector = query.inspector()

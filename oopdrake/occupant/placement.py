@@ -49,24 +49,21 @@ def add_occupant(plant, scene_graph, parser, config, where: str = "occupant") ->
     return Occupant(spec, instance)
 
 
-def scale_mesh_resolution(plant, scene_graph, instance, scale: float) -> int:
+def scale_mesh_resolution(plant, scene_graph, instance, scale: float) -> None:
     """Multiply the hydroelastic mesh resolution hint of every collision geometry of a model
-    instance by ``scale`` (before Finalize); returns how many geometries were changed."""
+    instance by ``scale`` (before Finalize; Drake meshes the geometry again)."""
     from pydrake.geometry import ProximityProperties, RoleAssign
 
     inspector = scene_graph.model_inspector()
-    changed = 0
     for index in plant.GetBodyIndices(instance):
         for geometry_id in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
             props = inspector.GetProximityProperties(geometry_id)
-            if props is None or not props.HasProperty("hydroelastic", "resolution_hint"):
+            if not props.HasProperty("hydroelastic", "resolution_hint"):
                 continue
             new = ProximityProperties(props)
             new.UpdateProperty("hydroelastic", "resolution_hint",
                                scale * props.GetProperty("hydroelastic", "resolution_hint"))
             scene_graph.AssignRole(plant.get_source_id(), geometry_id, new, RoleAssign.kReplace)
-            changed += 1
-    return changed
 
 
 def add_occupant_systems(builder, plant, occupant: Occupant) -> None:
