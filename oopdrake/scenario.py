@@ -29,7 +29,7 @@ from oopdrake.bag.layout import (
     BagLayout,
 )
 from oopdrake.bag.membrane import PanelContact
-from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M
+from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M
 from oopdrake.errors import UserError
 from oopdrake.yamltext import as_number
 from oopdrake.yamltext import load as load_yaml
@@ -143,6 +143,9 @@ class AirbagConfig:
     # Spacing of the points along the footprint edge at which the spill tests whether an
     # obstacle holds the edge back, m (its own resolution, independent of the panel grid).
     spill_edge_spacing_m: float = ranged(EDGE_SAMPLE_SPACING_M, 1e-4, 0.05)
+    # How close the obstacle in front of an edge point must come to the face edge for the
+    # point to be held back, m (a resolution of the spill, like the spacing).
+    spill_hold_gate_m: float = ranged(HOLD_GATE_M, 1e-4, 0.05)
 
 
 @dataclass

@@ -146,6 +146,26 @@ def test_entry_distance_is_the_first_sampled_point_inside(kind, fn, params):
     assert 300 < entered < n - 300
 
 
+def _sphere_traced_hit(spill, query, p_W: np.ndarray, reach_m: float, steps: int = 24) -> bool:
+    """Reference for the closed form: whether the ray from p_W along the deployment axis
+    meets an obstacle within ``reach_m``, sphere-traced on the scene's signed distance (a
+    grazing ray that needs more steps counts as free)."""
+    t = 0.0
+    for _ in range(steps):
+        found = [r.distance for r in
+                 query.ComputeSignedDistanceToPoint(p_W + t * spill._axis, reach_m - t + TOL)
+                 if r.id_G not in spill._ignored]
+        if not found:
+            return False
+        d = min(found)
+        if d <= TOL:
+            return True
+        t += d
+        if t > reach_m:
+            return False
+    return False
+
+
 def test_closed_form_agrees_with_the_scene_point_query():
     """In the SID-IIs vehicle scene (boxes, capsules, ellipsoids), 600 random rays from the
     bag's side: wherever the closed form and sphere tracing on Drake's point query disagree,
@@ -181,7 +201,8 @@ def test_closed_form_agrees_with_the_scene_point_query():
     short = reach * 0.2
     assert np.array_equal(spill.rays_hit(query, near, short),
                           spill.rays_hit(query, near, short, cull=False))
-    traced = np.array([spill._ray_hits(query, p, r) for p, r in zip(starts, reach, strict=True)])
+    traced = np.array([_sphere_traced_hit(spill, query, p, r)
+                       for p, r in zip(starts, reach, strict=True)])
     assert closed.sum() > 100
     assert not np.any(traced & ~closed)
     for i in np.flatnonzero(closed & ~traced):

@@ -202,6 +202,7 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
     gas, geometry = built.gas, built.diagram.GetSubsystemByName("bag_geometry")
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
     log: dict[str, list] = {k: [] for k in ("gauge_pa", "force_n", "area_m2", "touching",
                                             "lobe_area_m2")}
     axis = np.array([1.0, 0.0, 0.0])  # the wall's bag deploys along world +x
@@ -228,6 +229,9 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
                 f = info.contact_force() @ axis  # on body B
                 force += f if b == target else -f
                 touching.add(a if a in panels else b)
+        for lobe in spill.GetOutputPort("lobe_forces").Eval(spill.GetMyContextFromRoot(context)):
+            if lobe.body_index == target:  # the lobes' push where they lie on the obstacle
+                force += lobe.F_Bq_W.translational() @ axis
         gas_context = gas.GetMyContextFromRoot(context)
         pressure = gas.GetOutputPort("pressure_pa").Eval(gas_context)[0]
         log["gauge_pa"].append(pressure - AMBIENT_PRESSURE_PA)
@@ -246,8 +250,9 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
 
 def test_a_face_on_a_flat_plate_pushes_it_with_pressure_times_contact_area():
     """Every panel lies on the plate, straps slack, the face level (no net tension): the
-    contact force Drake computes on the plate is Δp × (face + the lobes' flat parts). The
-    lobes carry a third of it: a bag blocked short of its straps spreads sideways."""
+    force on the plate (Drake's contact force on it plus the lobes' push at their feet) is
+    Δp × (face + the lobes' flat parts). The lobes carry a third of it: a bag blocked short
+    of its straps spreads sideways."""
     run = _monitored([PLATE, "duration_s=0.04"], "plate")
     face = 0.16 * 0.1194  # footprint, m²
     on_plate = run["touching"] == 130
@@ -298,3 +303,51 @@ def test_a_plate_over_part_of_the_face_holds_the_edge_it_covers():
     assert np.array_equal(geometry.held(state), in_front)
     phi, _ = geometry.split(state)
     assert np.all(phi <= geometry.cap(state)) and phi.max() > 0.0
+
+
+def test_gap_sized_lobes_load_the_body_by_the_work_of_their_volume():
+    """Lobes that fill the gap to the obstacle (SpillGeometry.sections with gaps): Δp·∂V/∂gap
+    at each edge point is its push on the body, Δp·∂V/∂q its push on the edge panel, and
+    dV/dt their sum with the gaps' and travels' rates (finite differences); a lobe never pulls
+    the body, and without an obstacle in front every lobe is its edge's stadium."""
+    layout = BagLayout(rows=4, cols=5, strap_length_m=L)
+    geometry = SpillGeometry.of(layout, 0.25)
+    rng = np.random.default_rng(11)
+    n, s = geometry.n, geometry.n_samples
+    held = rng.random(s) < 0.7
+    state = np.concatenate([rng.uniform(0.0, 1.0, n), rng.uniform(-50.0, 50.0, n),
+                            np.ones(n), held.astype(float)])
+    q = rng.uniform(0.2 * L, 0.9 * L, layout.n_panels)
+    gap = np.where(rng.random(s) < 0.8, rng.uniform(0.0, 0.7 * L, s), np.inf)
+    _, _, body, _ = geometry.sections(state, q, gap)
+    assert body.any() and (held & ~body).any()
+    push = geometry.foot_push_m2(state, q, gap)
+    assert (push >= 0.0).all() and (push[~body] == 0.0).all()
+    h = 1e-7
+    for k in np.flatnonzero(body)[:12]:
+        e = np.zeros(s)
+        e[k] = h
+        numeric = (geometry.volume_m3(state, q, gap + e)
+                   - geometry.volume_m3(state, q, gap - e)) / (2 * h)
+        assert push[k] == pytest.approx(numeric, abs=1e-9)
+    grad = geometry.volume_gradient_m2(state, q, gap)
+    for i in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[i] = h
+        numeric = (geometry.volume_m3(state, q + dq, gap)
+                   - geometry.volume_m3(state, q - dq, gap)) / (2 * h)
+        assert grad[i] == pytest.approx(numeric, abs=1e-9)
+    v = rng.uniform(-5.0, 5.0, layout.n_panels)
+    rate_gap = np.where(np.isfinite(gap), rng.uniform(-3.0, 3.0, s), 0.0)
+    dt = 1e-8
+    phi, rate = geometry.split(state)
+    rest = state[2 * n:]
+    ahead = np.concatenate([phi + dt * rate, rate, rest])
+    behind = np.concatenate([phi - dt * rate, rate, rest])
+    numeric = (geometry.volume_m3(ahead, q + dt * v, gap + dt * rate_gap)
+               - geometry.volume_m3(behind, q - dt * v, gap - dt * rate_gap)) / (2 * dt)
+    assert geometry.dvdt_m3_per_s(state, q, v, gap, rate_gap) == pytest.approx(numeric,
+                                                                               rel=1e-6)
+    free = np.full(s, np.inf)
+    assert geometry.volume_m3(state, q, free) == pytest.approx(geometry.volume_m3(state, q),
+                                                               rel=1e-12)

@@ -5,9 +5,10 @@
 Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4, 5e-5 (the
 default) and 2.5e-5 s, at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
 12 × 16, 14 × 18 and 20 × 26 panels, with the spill's edge points 4, 2 (the default) and 1 mm
-apart, and with the occupant's flesh meshes at 2, 1 (the default), 1/2 and 1/4 times their
-SDF's resolution hints. Prints (and writes as Markdown) the relative change of
-every reported metric against the finest step and against the finest grid, and for metrics
+apart, with the spill's hold gate at 20, 10 (the default), 5 and 2.5 mm, and with the
+occupant's flesh meshes at 2, 1 (the default), 1/2 and 1/4 times their SDF's resolution
+hints (each axis with the others at their defaults). Prints (and writes as Markdown) the
+relative change of every reported metric against the finest of each axis, and for metrics
 with an IARV the change in percentage points of the IARV. Tolerances of issue 7: default
 settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
 forces and VC, within 10 % for HIC; the bag's peak pressure and the side-wall spill's peak
@@ -21,7 +22,9 @@ import argparse
 import math
 import os
 import sys
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,6 +41,10 @@ DEFAULT_EDGE_SPACING = 2e-3
 #: (``occupant.mesh_resolution_scale``; finest last).
 MESH_SCALES = (2.0, 1.0, 0.5, 0.25)
 DEFAULT_MESH_SCALE = 1.0
+#: The side-wall spill's hold gate: how close the obstacle in front of an edge point must come
+#: to the face edge to hold it, m (``airbag.spill_hold_gate_m``; finest last).
+HOLD_GATES = (0.02, 0.01, 0.005, 0.0025)
+DEFAULT_HOLD_GATE = 0.01
 #: metric → tolerance of the default settings against the finest (issue 7).
 TOLERANCES = {
     "thorax_deflection_mm": 0.05, "peak_rib_deflection_mm": 0.05,
@@ -104,19 +111,71 @@ PANEL_GRID_NOTE = (
     "above 960 kPa gauge for every strap length of the study.")
 
 
-def run(config: str, dt: float, panels: tuple[int, int], spacing: float = DEFAULT_EDGE_SPACING,
-        mesh: float = DEFAULT_MESH_SCALE, extra: tuple[str, ...] = ()) -> dict:
-    """Metrics of one variant (``spacing``: the spill's edge points, m; ``mesh``: the scale on
-    the occupant's mesh resolution hints; ``extra``: further scenario overrides)."""
+@dataclass(frozen=True)
+class Axis:
+    """One resolution the tool varies, the others held at their defaults."""
+
+    #: Key of the variant's setting in a result row.
+    key: str
+    #: Heading of its table (after the config's name).
+    title: str
+    #: Its values, coarsest first, finest last.
+    values: tuple
+    default: object
+    #: The scenario overrides that set a value.
+    overrides: Callable[[object], list[str]]
+    #: A value as a column label.
+    label: Callable[[object], str]
+
+
+def _grid_name(g: tuple[int, int]) -> str:
+    return f"{g[0]} × {g[1]}"
+
+
+AXES = (
+    Axis("dt", f"Time step ({_grid_name(DEFAULT_GRID)} panels; finest {STEPS[-1]:g} s)", STEPS,
+         DEFAULT_STEP, lambda v: [f"plant.time_step={v}"], lambda v: f"{v:g} s"),
+    Axis("panels", f"Panel grid ({DEFAULT_STEP:g} s; finest {_grid_name(GRIDS[-1])})", GRIDS,
+         DEFAULT_GRID, lambda v: [f"airbag.panel_rows={v[0]}", f"airbag.panel_cols={v[1]}"],
+         _grid_name),
+    Axis("spacing", "Side-wall spill edge points (finest "
+         f"{1e3 * EDGE_SPACINGS[-1]:g} mm apart)", EDGE_SPACINGS, DEFAULT_EDGE_SPACING,
+         lambda v: [f"airbag.spill_edge_spacing_m={v}"], lambda v: f"{1e3 * v:g} mm"),
+    Axis("gate", "Side-wall spill hold gate (how close the obstacle must come to the face "
+         f"edge to hold it; finest {1e3 * HOLD_GATES[-1]:g} mm)", HOLD_GATES,
+         DEFAULT_HOLD_GATE, lambda v: [f"airbag.spill_hold_gate_m={v}"],
+         lambda v: f"{1e3 * v:g} mm"),
+    Axis("mesh", "Occupant flesh meshes (scale on the SDF's hydroelastic resolution hints, "
+         f"finest × {MESH_SCALES[-1]:g})", MESH_SCALES, DEFAULT_MESH_SCALE,
+         lambda v: [f"occupant.mesh_resolution_scale={v}"], lambda v: f"× {v:g}"),
+)
+DEFAULTS = {axis.key: axis.default for axis in AXES}
+
+
+def run(config: str, settings: dict, extra: tuple[str, ...] = ()) -> dict:
+    """Metrics of one variant (``settings``: a value per :data:`AXES` key; ``extra``: further
+    scenario overrides)."""
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
-    overrides = [f"plant.time_step={dt}", f"airbag.panel_rows={panels[0]}",
-                 f"airbag.panel_cols={panels[1]}", f"airbag.spill_edge_spacing_m={spacing}",
-                 f"occupant.mesh_resolution_scale={mesh}", *extra]
-    result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml", overrides))
-    return {"config": config, "dt": dt, "panels": panels, "spacing": spacing, "mesh": mesh,
-            "status": result.status, **result.metrics}
+    overrides = [o for axis in AXES for o in axis.overrides(settings[axis.key])]
+    result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml",
+                                        [*overrides, *extra]))
+    return {"config": config, **settings, "status": result.status, **result.metrics}
+
+
+def variants() -> list[dict]:
+    """The settings to run per config: the defaults, then each axis's other values."""
+    out = [dict(DEFAULTS)]
+    for axis in AXES:
+        out += [{**DEFAULTS, axis.key: v} for v in axis.values if v != axis.default]
+    return out
+
+
+def cost(settings: dict) -> float:
+    """A run's relative cost, to start the longest first."""
+    return (settings["panels"][0] * settings["panels"][1] / settings["dt"]
+            / min(1.0, settings["mesh"]))
 
 
 def relative(a: float, ref: float) -> float:
@@ -191,24 +250,15 @@ def main() -> int:
                         help="scenario override for every variant (repeatable)")
     args = parser.parse_args()
     extra = tuple(args.set)
-    m0 = DEFAULT_MESH_SCALE
-    jobs = [(c, dt, DEFAULT_GRID, DEFAULT_EDGE_SPACING, m0) for c in CONFIGS for dt in STEPS]
-    jobs += [(c, DEFAULT_STEP, g, DEFAULT_EDGE_SPACING, m0) for c in CONFIGS for g in GRIDS
-             if g != DEFAULT_GRID]
-    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, e, m0) for c in CONFIGS for e in EDGE_SPACINGS
-             if e != DEFAULT_EDGE_SPACING]
-    jobs += [(c, DEFAULT_STEP, DEFAULT_GRID, DEFAULT_EDGE_SPACING, m) for c in CONFIGS
-             for m in MESH_SCALES if m != m0]
-    # Longest first, so the pool does not end on one slow run.
-    jobs.sort(key=lambda j: -(j[2][0] * j[2][1]) / j[1] / min(1.0, j[4]))
+    jobs = sorted(((c, v) for c in CONFIGS for v in variants()), key=lambda j: -cost(j[1]))
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(run, *zip(*jobs, strict=True), [extra] * len(jobs)))
-    grid_name = "{0} × {1}".format
     lines = ["# Convergence of the TWG scenarios", "",
              "Produced by `python tools/convergence.py`. Each table gives the relative change "
              "of every metric against the finest setting, and for the default the change in "
              "percentage points of the metric's IARV. Default: "
-             f"{DEFAULT_STEP:g} s, {grid_name(*DEFAULT_GRID)} panels. Tolerance of the "
+             + ", ".join(f"{a.title.split(' (')[0].lower()} {a.label(a.default)}" for a in AXES)
+             + ". Tolerance of the "
              "default: 5 %, HIC 10 %. At 2e-4 s the channels are sampled at 5 kHz, below the "
              "10 kHz that CFC 1000 needs, so the injury criteria are refused (n/a). A column "
              "marked \"tension capped\" held the face tension at the step's stability limit "
@@ -216,60 +266,35 @@ def main() -> int:
              "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
-    verdict_dt, verdict_grid, verdict_edge, verdict_mesh, worst = True, True, True, True, {}
+    verdict = {axis.key: True for axis in AXES}
+    worst: dict[str, float] = {}
     for config in CONFIGS:
         mine = [r for r in rows if r["config"] == config]
-        meshed = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID
-                  and r["spacing"] == DEFAULT_EDGE_SPACING]
-        plain = [r for r in mine if r["spacing"] == DEFAULT_EDGE_SPACING and r["mesh"] == m0]
-        by_dt = [r for r in plain if r["panels"] == DEFAULT_GRID]
-        by_grid = [r for r in plain if r["dt"] == DEFAULT_STEP]
-        by_edge = [r for r in mine if r["dt"] == DEFAULT_STEP and r["panels"] == DEFAULT_GRID
-                   and r["mesh"] == m0]
-        default = next(r for r in by_dt if r["dt"] == DEFAULT_STEP)
-        lines += [f"## {config}", "", f"Time step ({grid_name(*DEFAULT_GRID)} panels; finest "
-                  f"{STEPS[-1]:g} s):", ""]
-        rows_dt, ok, _ = compare(by_dt, lambda r: r["dt"] == STEPS[-1], lambda r: -r["dt"],
-                                 lambda r: f"{r['dt']:g} s", default)
-        verdict_dt &= ok
-        lines += rows_dt
-        lines += ["", f"Panel grid ({DEFAULT_STEP:g} s; finest {grid_name(*GRIDS[-1])}):", ""]
-        rows_grid, ok, points = compare(by_grid, lambda r: r["panels"] == GRIDS[-1],
-                                        lambda r: r["panels"],
-                                        lambda r: grid_name(*r["panels"]), default)
-        verdict_grid &= ok
-        worst[config] = points
-        lines += rows_grid
-        lines += ["", f"Side-wall spill edge points ({DEFAULT_STEP:g} s, "
-                  f"{grid_name(*DEFAULT_GRID)} panels; finest {1e3 * EDGE_SPACINGS[-1]:g} mm "
-                  "apart):", ""]
-        rows_edge, ok, _ = compare(by_edge, lambda r: r["spacing"] == EDGE_SPACINGS[-1],
-                                   lambda r: -r["spacing"],
-                                   lambda r: f"{1e3 * r['spacing']:g} mm", default)
-        verdict_edge &= ok
-        lines += rows_edge
-        lines += ["", f"Occupant flesh meshes ({DEFAULT_STEP:g} s, {grid_name(*DEFAULT_GRID)} "
-                  "panels; scale on the SDF's hydroelastic resolution hints, finest "
-                  f"× {MESH_SCALES[-1]:g}):", ""]
-        rows_mesh, ok, _ = compare(meshed, lambda r: r["mesh"] == MESH_SCALES[-1],
-                                   lambda r: -r["mesh"], lambda r: f"× {r['mesh']:g}", default)
-        verdict_mesh &= ok
-        lines += rows_mesh
-        walls = ", ".join(f"{r['dt']:g} s {grid_name(*r['panels'])} "
-                          f"{1e3 * r['spacing']:g} mm mesh × {r['mesh']:g}: "
-                          f"{r['wall_time_s']:.1f} s" for r in mine)
-        lines += ["", f"Wall times: {walls}.", ""]
+        default = next(r for r in mine if all(r[k] == v for k, v in DEFAULTS.items()))
+        lines += [f"## {config}", ""]
+        for axis in AXES:
+            others = {k: v for k, v in DEFAULTS.items() if k != axis.key}
+            along = [r for r in mine if all(r[k] == v for k, v in others.items())]
+            rows_axis, ok, points = compare(along, lambda r, a=axis: r[a.key] == a.values[-1],
+                                            lambda r, a=axis: a.values.index(r[a.key]),
+                                            lambda r, a=axis: a.label(r[a.key]), default)
+            verdict[axis.key] &= ok
+            if axis.key == "panels":
+                worst[config] = points
+            lines += [f"{axis.title}:", "", *rows_axis, ""]
+        walls = ", ".join(" ".join(a.label(r[a.key]) for a in AXES)
+                          + f": {r['wall_time_s']:.1f} s" for r in mine)
+        lines += [f"Wall times ({', '.join(a.key for a in AXES)}): {walls}.", ""]
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
-    lines.append(f"Default time step within tolerance of the finest: "
-                 f"{'yes' if verdict_dt else 'no (✗)'}.")
-    lines.append(f"Default spill edge spacing within tolerance of the finest: "
-                 f"{'yes' if verdict_edge else 'no (✗)'}.")
-    lines.append(f"Default flesh meshes within tolerance of the finest: "
-                 f"{'yes' if verdict_mesh else 'no (✗)'}.")
+    for axis in AXES:
+        if axis.key == "panels":
+            continue
+        lines.append(f"Default {axis.title.split(' (')[0].lower()} within tolerance of the "
+                     f"finest: {'yes' if verdict[axis.key] else 'no (✗)'}.")
     lines.append(f"Default panel grid within tolerance of the finest: "
-                 f"{'yes' if verdict_grid else 'no (✗)'}; largest change of a metric with an "
-                 "IARV, in points of the IARV: "
+                 f"{'yes' if verdict['panels'] else 'no (✗)'}; largest change of a metric with "
+                 "an IARV, in points of the IARV: "
                  + ", ".join(f"{c} {p:.2f}" for c, p in worst.items()) + ".")
     text = "\n".join(lines) + "\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)

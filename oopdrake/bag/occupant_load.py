@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import ContactResults, MultibodyPlant
+from pydrake.multibody.plant import (
+    ContactResults,
+    ExternallyAppliedSpatialForce,
+    MultibodyPlant,
+)
 from pydrake.systems.framework import Context, LeafSystem
 
 from oopdrake.bag.membrane import BagHandles
@@ -12,12 +16,14 @@ from oopdrake.occupant.dummies.regions import REGIONS, body_region
 
 
 class BagLoadOnOccupant(LeafSystem):
-    """Contact results → the bag's force on each occupant region along the deployment axis.
+    """Contact results and lobe forces → the bag's force on each occupant region along the
+    deployment axis.
 
-    Input: ``contact_results``. Output: ``loads_n`` (one entry per region of
-    :data:`oopdrake.occupant.dummies.regions.REGIONS`, N, positive when the panels push the occupant
-    away from the module), summed over the hydroelastic patches between a panel and a body of
-    the occupant's model instance.
+    Inputs: ``contact_results``, optional ``lobe_forces`` (the side-wall lobes' push,
+    :class:`oopdrake.bag.spill.SideWallSpill`). Output: ``loads_n`` (one entry per region of
+    :data:`oopdrake.occupant.dummies.regions.REGIONS`, N, positive when the bag pushes the
+    occupant away from the module), summed over the hydroelastic patches between a panel and
+    a body of the occupant's model instance and the lobes' pushes on those bodies.
     """
 
     CHANNELS = tuple(f"bag_load_{r}_n" for r in REGIONS)
@@ -28,13 +34,17 @@ class BagLoadOnOccupant(LeafSystem):
         self._axis = np.array(deployment_axis_W, dtype=float)  # copy: may view a temporary
         self._panels = set(handles.geometry_ids)
         self._region_of: dict = {}
+        self._region_of_body: dict[int, int] = {}
         for index in plant.GetBodyIndices(occupant_instance):
             body = plant.get_body(index)
             slot = REGIONS.index(body_region(body.name()))
+            self._region_of_body[int(index)] = slot
             for gid in plant.GetCollisionGeometriesForBody(body):
                 self._region_of[gid] = slot
         self._contact = self.DeclareAbstractInputPort("contact_results",
                                                       AbstractValue.Make(ContactResults()))
+        self._lobes = self.DeclareAbstractInputPort(
+            "lobe_forces", AbstractValue.Make([ExternallyAppliedSpatialForce()]))
         self.DeclareVectorOutputPort("loads_n", len(REGIONS), self._calc)
 
     def _calc(self, context: Context, output) -> None:
@@ -53,6 +63,11 @@ class BagLoadOnOccupant(LeafSystem):
                 else:
                     continue
                 loads[slot] += sign * float(info.F_Ac_W().translational() @ self._axis)
+        if self._lobes.HasValue(context):
+            for force in self._lobes.Eval(context):
+                slot = self._region_of_body.get(int(force.body_index))
+                if slot is not None:
+                    loads[slot] += float(force.F_Bq_W.translational() @ self._axis)
         output.SetFromVector(loads)
 
 

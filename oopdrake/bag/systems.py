@@ -73,7 +73,8 @@ def add_bag_panels(plant, scene_graph, mount, scenario: Scenario) -> BagHandles:
                    pose_to_transform(bag.module_pose),
                    MembraneProperties(face_tension_radius_m=bag.face_tension_radius_m,
                                       side_wall_spill=bag.spill == "side_walls",
-                                      spill_edge_spacing_m=bag.spill_edge_spacing_m),
+                                      spill_edge_spacing_m=bag.spill_edge_spacing_m,
+                                      spill_hold_gate_m=bag.spill_hold_gate_m),
                    PanelContact(hydroelastic_modulus_pa=bag.panel_hydroelastic_modulus_pa,
                                 rigid=bag.panel_contact == "rigid"))
 
@@ -111,22 +112,34 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     inspector = scene_graph.model_inspector()
     proximity = inspector.GetGeometryIds(GeometrySet(inspector.GetAllGeometryIds()),
                                          Role.kProximity)
+    ignored = {*bag.geometry_ids, *mount_ids}
+    obstacles = [gid for gid in proximity if gid not in ignored]
     spill = builder.AddNamedSystem("side_wall_spill", SideWallSpill(
-        bag.spill, X_WM, [*bag.geometry_ids, *mount_ids], p_amb, step_s,
-        obstacles={gid: inspector.GetShape(gid) for gid in proximity}))
+        bag.spill, X_WM, ignored, p_amb, step_s,
+        obstacles={gid: inspector.GetShape(gid) for gid in obstacles},
+        body_of_geometry={gid: plant.GetBodyFromFrameId(inspector.GetFrameId(gid)).index()
+                          for gid in obstacles},
+        gate_m=bag.membrane.spill_hold_gate_m))
     panel_state = plant.get_state_output_port(bag.model_instance)
-    # Plant → spill: which edge the obstacles hold, given the panels and the patches on them.
+    # Plant → spill: which edge the obstacles hold, and the gaps the lobes fill.
     builder.Connect(scene_graph.get_query_output_port(), spill.GetInputPort("geometry_query"))
     builder.Connect(panel_state, spill.GetInputPort("panel_state"))
     builder.Connect(gas.GetOutputPort("pressure_pa"), spill.GetInputPort("pressure_pa"))
-    builder.Connect(geometry.GetOutputPort("blocked_per_panel_m2"),
-                    spill.GetInputPort("blocked_per_panel_m2"))
+    builder.Connect(plant.get_body_poses_output_port(), spill.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    spill.GetInputPort("body_spatial_velocities"))
+    # Spill → plant: the lobes push the obstacles where they lie on them.
+    builder.Connect(spill.GetOutputPort("lobe_forces"),
+                    plant.get_applied_spatial_force_input_port())
     # Plant and spill → geometry → gas: volume, its rate and the leaking fabric.
     builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
     builder.Connect(plant.get_contact_results_output_port(),
                     geometry.GetInputPort("contact_results"))
     for target in (geometry, load):
         builder.Connect(spill.GetOutputPort("state"), target.GetInputPort("spill_state"))
+        builder.Connect(spill.GetOutputPort("gap_m"), target.GetInputPort("spill_gap_m"))
+    builder.Connect(spill.GetOutputPort("foot_rate_mps"),
+                    geometry.GetInputPort("spill_foot_rate_mps"))
     for name in ("volume_m3", "dvdt_m3_per_s", "leak_area_m2"):
         builder.Connect(geometry.GetOutputPort(name), gas.GetInputPort(name))
     # Gas → load → plant: pressure, face tension and straps on the panels.
@@ -139,9 +152,12 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
 
 def add_bag_load_on_occupant(builder: DiagramBuilder, plant, bag: BagHandles,
                              occupant_instance, airbag: AirbagSystems) -> BagLoadOnOccupant:
-    """The bag's force on each body region of the occupant, from the contact results."""
+    """The bag's force on each body region of the occupant: its panels' contact and its lobes'
+    push."""
     sensor = builder.AddNamedSystem("bag_load_on_occupant", BagLoadOnOccupant(
         plant, bag, occupant_instance, airbag.axis_W))
     builder.Connect(plant.get_contact_results_output_port(),
                     sensor.GetInputPort("contact_results"))
+    builder.Connect(airbag.spill.GetOutputPort("lobe_forces"),
+                    sensor.GetInputPort("lobe_forces"))
     return sensor
