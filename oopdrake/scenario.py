@@ -144,7 +144,8 @@ class AirbagConfig:
     # obstacle holds the edge back, m (its own resolution, independent of the panel grid).
     spill_edge_spacing_m: float = ranged(EDGE_SAMPLE_SPACING_M, 1e-4, 0.05)
     # How close the obstacle in front of an edge point must come to the face edge for the
-    # point to be held back, m (a resolution of the spill, like the spacing).
+    # point to be held back, m (a modelling choice: the rigid panels' stand-off from a body
+    # they stop on, where fabric would drape; models/README.md).
     spill_hold_gate_m: float = ranged(HOLD_GATE_M, 1e-4, 0.05)
 
 

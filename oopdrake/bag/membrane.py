@@ -255,7 +255,9 @@ class BagGeometry(LeafSystem):
     """Panel state (q, v) and side-wall lobes → bag volume, dV/dt, the fabric that can leak.
 
     Inputs: ``panel_state`` (2n: travels m, velocities m/s), ``spill_state`` (the lobes of
-    :class:`oopdrake.bag.spill.SideWallSpill`), optional ``contact_results``.
+    :class:`oopdrake.bag.spill.SideWallSpill`), optional ``contact_results``, optional
+    ``spill_gap_m`` and ``spill_foot_rate_mps`` (the gaps the lobes fill and their rates;
+    without them every lobe is its face edge's stadium).
     Outputs: ``volume_m3`` and ``dvdt_m3_per_s`` (panel columns plus lobes),
     ``leak_area_m2``, ``blocked_per_panel_m2`` (n), and ``log`` =
     [V, dV/dt, fabric area, blocked area, mean travel, max travel, unfolded fraction,
