@@ -351,3 +351,25 @@ def test_gap_sized_lobes_load_the_body_by_the_work_of_their_volume():
     free = np.full(s, np.inf)
     assert geometry.volume_m3(state, q, free) == pytest.approx(geometry.volume_m3(state, q),
                                                                rel=1e-12)
+
+
+@pytest.mark.parametrize("gate_m", [0.01, 0.02])
+def test_an_edge_point_is_held_once_the_obstacle_comes_within_the_gate(gate_m):
+    """The hold gate W (``airbag.spill_hold_gate_m``): with the face edge at depth q before the
+    plate, which stands a gap d from the mount in front of every edge point, no point is held
+    while d − q > W, and every one is once d − q < W."""
+    from oopdrake.bag.spill import cast_rays
+    from oopdrake.simulate import build_diagram
+
+    built = build_diagram(load_scenario(FREE, [PLATE, f"airbag.spill_hold_gate_m={gate_m}"]))
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
+    context = spill.GetMyContextFromRoot(built.diagram.CreateDefaultContext())
+    query = spill.GetInputPort("geometry_query").Eval(context)
+    gap, _ = cast_rays(query, spill._starts_W, spill._axis, L, spill._entry_prims)
+    d = float(gap.min())
+    assert np.isfinite(gap).all() and np.allclose(gap, d) and 2 * gate_m < d < L
+    n, free = built.bag.layout.n_panels, np.zeros(spill.geometry.n_samples, dtype=bool)
+    assert not spill.held_now(context, np.full(n, d - 1.1 * gate_m), free).any()
+    assert spill.held_now(context, np.full(n, d - 0.9 * gate_m), free).all()
+    # Once held, a point is not tested again (it stays held: the state keeps it).
+    assert not spill.held_now(context, np.full(n, d - 0.9 * gate_m), ~free).any()
