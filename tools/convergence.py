@@ -42,8 +42,7 @@ DEFAULT_EDGE_SPACING = 2e-3
 MESH_SCALES = (2.0, 1.0, 0.5, 0.25)
 DEFAULT_MESH_SCALE = 1.0
 #: The side-wall spill's hold gate: how close the obstacle in front of an edge point must come
-#: to the face edge to hold it, m (``airbag.spill_hold_gate_m``; a modelling choice, widest
-#: first).
+#: to the face edge to hold it, m (``airbag.spill_hold_gate_m``; finest last).
 HOLD_GATES = (0.02, 0.01, 0.005, 0.0025)
 DEFAULT_HOLD_GATE = 0.01
 #: metric → tolerance of the default settings against the finest (issue 7).
@@ -127,14 +126,6 @@ class Axis:
     overrides: Callable[[object], list[str]]
     #: A value as a column label.
     label: Callable[[object], str]
-    #: A resolution converges towards its finest value, the reference; a modelling choice
-    #: (False) has no finest value: its table is a sensitivity against the default, and no
-    #: verdict.
-    resolution: bool = True
-
-    def reference(self) -> object:
-        """The value the others are compared with."""
-        return self.values[-1] if self.resolution else self.default
 
 
 def _grid_name(g: tuple[int, int]) -> str:
@@ -151,10 +142,9 @@ AXES = (
          f"{1e3 * EDGE_SPACINGS[-1]:g} mm apart)", EDGE_SPACINGS, DEFAULT_EDGE_SPACING,
          lambda v: [f"airbag.spill_edge_spacing_m={v}"], lambda v: f"{1e3 * v:g} mm"),
     Axis("gate", "Side-wall spill hold gate (how close the obstacle must come to the face "
-         "edge to hold it; a modelling choice, models/README.md: sensitivity against the "
-         f"default {1e3 * DEFAULT_HOLD_GATE:g} mm)", HOLD_GATES, DEFAULT_HOLD_GATE,
-         lambda v: [f"airbag.spill_hold_gate_m={v}"], lambda v: f"{1e3 * v:g} mm",
-         resolution=False),
+         f"edge to hold it; finest {1e3 * HOLD_GATES[-1]:g} mm)", HOLD_GATES,
+         DEFAULT_HOLD_GATE, lambda v: [f"airbag.spill_hold_gate_m={v}"],
+         lambda v: f"{1e3 * v:g} mm"),
     Axis("mesh", "Occupant flesh meshes (scale on the SDF's hydroelastic resolution hints, "
          f"finest × {MESH_SCALES[-1]:g})", MESH_SCALES, DEFAULT_MESH_SCALE,
          lambda v: [f"occupant.mesh_resolution_scale={v}"], lambda v: f"× {v:g}"),
@@ -218,11 +208,11 @@ def capped(r: dict) -> str:
     return f" (tension capped {1e3 * seconds:.1f} ms)" if seconds > 0.0 else ""
 
 
-def table(ref: dict, variants: list[dict], label, default: dict, ref_name: str = "finest"
+def table(ref: dict, variants: list[dict], label, default: dict
           ) -> tuple[list[str], bool, float]:
     """Markdown rows of one comparison; whether the default is within tolerance; its worst
     change in IARV points."""
-    header = (["metric", ref_name + capped(ref)] + [label(r) + capped(r) for r in variants]
+    header = (["metric", "finest" + capped(ref)] + [label(r) + capped(r) for r in variants]
               + ["default Δ %IARV"])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     ok, worst_points = True, 0.0
@@ -244,13 +234,12 @@ def table(ref: dict, variants: list[dict], label, default: dict, ref_name: str =
     return lines, ok, worst_points
 
 
-def compare(variants: list[dict], is_finest, order, label, default: dict,
-            ref_name: str = "finest") -> tuple[list[str], bool, float]:
+def compare(variants: list[dict], is_finest, order, label, default: dict
+            ) -> tuple[list[str], bool, float]:
     """:func:`table` of ``variants`` against the one ``is_finest`` picks, the others sorted by
     ``order``."""
     ref = next(r for r in variants if is_finest(r))
-    return table(ref, sorted((r for r in variants if r is not ref), key=order), label, default,
-                 ref_name)
+    return table(ref, sorted((r for r in variants if r is not ref), key=order), label, default)
 
 
 def main() -> int:
@@ -286,10 +275,9 @@ def main() -> int:
         for axis in AXES:
             others = {k: v for k, v in DEFAULTS.items() if k != axis.key}
             along = [r for r in mine if all(r[k] == v for k, v in others.items())]
-            rows_axis, ok, points = compare(along, lambda r, a=axis: r[a.key] == a.reference(),
+            rows_axis, ok, points = compare(along, lambda r, a=axis: r[a.key] == a.values[-1],
                                             lambda r, a=axis: a.values.index(r[a.key]),
-                                            lambda r, a=axis: a.label(r[a.key]), default,
-                                            "finest" if axis.resolution else "default")
+                                            lambda r, a=axis: a.label(r[a.key]), default)
             verdict[axis.key] &= ok
             if axis.key == "panels":
                 worst[config] = points
@@ -300,7 +288,7 @@ def main() -> int:
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
     for axis in AXES:
-        if axis.key == "panels" or not axis.resolution:
+        if axis.key == "panels":
             continue
         lines.append(f"Default {axis.title.split(' (')[0].lower()} within tolerance of the "
                      f"finest: {'yes' if verdict[axis.key] else 'no (✗)'}.")
