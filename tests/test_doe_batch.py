@@ -54,9 +54,12 @@ def _assert_same_runs(a: pd.DataFrame, b: pd.DataFrame) -> None:
 
 
 def _summaries(out: Path) -> dict[str, int]:
-    """label -> mtime (ns) of each finished run's summary.json."""
+    """label -> mtime (ns) of each finished run's summary.json (not of a run still being
+    written: its temporary ``.<label>.*`` folder, which pathlib's glob also matches, holds
+    summary.json just before it is renamed into place)."""
     return {p.parent.name: p.stat().st_mtime_ns
-            for p in (out / "runs" / "free_deployment").glob("*/summary.json")}
+            for p in (out / "runs" / "free_deployment").glob("*/summary.json")
+            if not p.parent.name.startswith(".")}
 
 
 def _design_2x2(tmp: Path, a: tuple[str, float, float], b: tuple[str, float, float],
