@@ -137,6 +137,22 @@ def entry_primitives(primitives, body_of_geometry: dict) -> list:
             for gid, test, params, radius in primitives]
 
 
+def rays_in_obstacle_frames(query: QueryObject, starts_W: np.ndarray, ends_W: np.ndarray,
+                            axis_W: np.ndarray, prims, cull: bool = True):
+    """For each obstacle of ``prims`` (tuples of geometry id first, bounding radius m fourth)
+    whose bounding sphere reaches the box round the rays' segments (every one without
+    ``cull``): its index in ``prims``, the rays' starts and the axis in its frame."""
+    lo = np.minimum(starts_W.min(axis=0, initial=np.inf), ends_W.min(axis=0, initial=np.inf))
+    hi = np.maximum(starts_W.max(axis=0, initial=-np.inf), ends_W.max(axis=0, initial=-np.inf))
+    for k, prim in enumerate(prims):
+        X_WG = query.GetPoseInWorld(prim[0])
+        p_WG = X_WG.translation()
+        if cull and np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > prim[3]:
+            continue
+        R = X_WG.rotation().matrix()
+        yield k, (starts_W - p_WG[None, :]) @ R, R.T @ axis_W  # rows: R_GW·(p − p_WG)
+
+
 def cast_rays(query: QueryObject, starts_W: np.ndarray, axis_W: np.ndarray, reach_m: float,
               prims) -> tuple[np.ndarray, np.ndarray]:
     """(entry distance m, inf for none within ``reach_m``; body index int, −1 for none) of
@@ -146,16 +162,10 @@ def cast_rays(query: QueryObject, starts_W: np.ndarray, axis_W: np.ndarray, reac
     body = np.full(len(starts_W), -1)
     if len(starts_W) == 0:
         return best, body
-    ends = starts_W + reach_m * axis_W
-    lo = np.minimum(starts_W.min(axis=0), ends.min(axis=0))
-    hi = np.maximum(starts_W.max(axis=0), ends.max(axis=0))
-    for gid, entry, params, radius, b in prims:
-        X_WG = query.GetPoseInWorld(gid)
-        p_WG = X_WG.translation()
-        if np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > radius:
-            continue
-        R = X_WG.rotation().matrix()
-        t = entry((starts_W - p_WG[None, :]) @ R, R.T @ axis_W, *params, 0.0)
+    for k, p_G, d_G in rays_in_obstacle_frames(query, starts_W, starts_W + reach_m * axis_W,
+                                               axis_W, prims):
+        _, entry, params, _, b = prims[k]
+        t = entry(p_G, d_G, *params, 0.0)
         closer = t < best
         best = np.where(closer, t, best)
         body = np.where(closer, b, body)
@@ -299,8 +309,12 @@ class SpillGeometry:
                      ) -> np.ndarray:
         """∂V/∂gap at each edge point, m² (× gauge pressure = the lobe's push on the obstacle
         at the point's foot, along the axis); 0 where the lobe is edge-limited."""
-        phi, _ = self.split(state)
         _, weight, body, t = self.sections(state, q_m, gap_m)
+        return self._foot_push(self.split(state)[0], weight, body, t)
+
+    def _foot_push(self, phi: np.ndarray, weight: np.ndarray, body: np.ndarray,
+                   t: np.ndarray) -> np.ndarray:
+        """:meth:`foot_push_m2` from the openings and :meth:`sections`' per-point terms."""
         dg = lobe_contact_width_m(t, self.strap_length_m)
         seg = self.sample_segment
         return np.where(body, (self.edge_m * phi)[seg] * weight * np.maximum(dg, 0.0), 0.0)
@@ -311,25 +325,22 @@ class SpillGeometry:
         q = q_m[self.panel]
         return np.where(q > 0.0, phi * self._g(q_m) / np.maximum(q, 1e-9), 0.0)
 
-    def _edge_share(self, state: np.ndarray, q_m: np.ndarray, gap_m: np.ndarray | None
-                    ) -> np.ndarray:
-        """Per segment the share of its held points whose lobe is edge-limited (1 without
-        ``gap_m``)."""
-        if gap_m is None:
-            return np.ones(self.n)
-        held = self.held(state)
-        _, weight, body, _ = self.sections(state, q_m, gap_m)
+    def _edge_share(self, weight: np.ndarray, body: np.ndarray) -> np.ndarray:
+        """Per segment the share of its held points whose lobe is edge-limited, from
+        :meth:`sections`' weights and body-limited flags (1 where none is held, as without
+        gaps)."""
         share = np.bincount(self.sample_segment, weights=weight * ~body, minlength=self.n)
-        any_held = np.bincount(self.sample_segment, weights=held.astype(float), minlength=self.n)
+        any_held = np.bincount(self.sample_segment, weights=weight > 0.0, minlength=self.n)
         return np.where(any_held > 0, share, 1.0)
 
     def contact_area_m2(self, state: np.ndarray, q_m: np.ndarray,
                         gap_m: np.ndarray | None = None) -> float:
         """Flat parts of the lobes, Σ l·φ·f, m²: where they press the obstacle and the mount."""
         phi, _ = self.split(state)
-        edge = np.sum(self.edge_m * phi * self._edge_share(state, q_m, gap_m)
+        _, weight, body, t = self.sections(state, q_m, gap_m)
+        edge = np.sum(self.edge_m * phi * self._edge_share(weight, body)
                       * np.maximum(self._dg(q_m), 0.0))
-        foot = 0.0 if gap_m is None else float(self.foot_push_m2(state, q_m, gap_m).sum())
+        foot = 0.0 if gap_m is None else float(self._foot_push(phi, weight, body, t).sum())
         return float(edge) + foot
 
     def dvdt_m3_per_s(self, state: np.ndarray, q_m: np.ndarray, v_mps: np.ndarray,
@@ -337,12 +348,12 @@ class SpillGeometry:
                       foot_rate_mps: np.ndarray | None = None) -> float:
         """Rate of the lobes' volume, m³/s: Σ l·(φ̇·ḡ + φ·∂ḡ/∂q·q̇) + Σ ∂V/∂gap·ġap."""
         phi, rate = self.split(state)
-        g_bar, _, _, _ = self.sections(state, q_m, gap_m)
-        share = self._edge_share(state, q_m, gap_m)
+        g_bar, weight, body, t = self.sections(state, q_m, gap_m)
+        share = self._edge_share(weight, body)
         out = float(np.sum(self.edge_m * (rate * g_bar
                                           + phi * share * self._dg(q_m) * v_mps[self.panel])))
         if gap_m is not None and foot_rate_mps is not None:
-            out += float(self.foot_push_m2(state, q_m, gap_m) @ foot_rate_mps)
+            out += float(self._foot_push(phi, weight, body, t) @ foot_rate_mps)
         return out
 
     def volume_gradient_m2(self, state: np.ndarray, q_m: np.ndarray,
@@ -350,8 +361,9 @@ class SpillGeometry:
         """∂V/∂q of the lobes for each panel's travel, m² (× gauge pressure = the load)."""
         phi, _ = self.split(state)
         out = np.zeros(self.n_panels)
+        _, weight, body, _ = self.sections(state, q_m, gap_m)
         np.add.at(out, self.panel,
-                  self.edge_m * phi * self._edge_share(state, q_m, gap_m) * self._dg(q_m))
+                  self.edge_m * phi * self._edge_share(weight, body) * self._dg(q_m))
         return out
 
     def step(self, state: np.ndarray, q_m: np.ndarray, held_now: np.ndarray,
@@ -528,17 +540,10 @@ class SideWallSpill(LeafSystem):
         length = np.maximum(reach_m, 0.0)
         hit = np.zeros(len(starts_W), dtype=bool)
         ends = starts_W + length[:, None] * self._axis[None, :]
-        lo = np.minimum(starts_W.min(axis=0, initial=np.inf), ends.min(axis=0, initial=np.inf))
-        hi = np.maximum(starts_W.max(axis=0, initial=-np.inf),
-                        ends.max(axis=0, initial=-np.inf))
-        for gid, test, params, radius in self._primitives:
-            X_WG = query.GetPoseInWorld(gid)
-            p_WG = X_WG.translation()
-            if cull and np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > radius:
-                continue
-            R = X_WG.rotation().matrix()
-            p_G = (starts_W - p_WG[None, :]) @ R  # rows: R_GW·(p − p_WG)
-            hit |= test(p_G, R.T @ self._axis, length, *params, tol)
+        for k, p_G, d_G in rays_in_obstacle_frames(query, starts_W, ends, self._axis,
+                                                   self._primitives, cull):
+            _, test, params, _ = self._primitives[k]
+            hit |= test(p_G, d_G, length, *params, tol)
         return hit & (reach_m > -tol)
 
     def _update(self, context: Context, discrete_state) -> EventStatus:
