@@ -1,6 +1,7 @@
 """Time-step and panel-count convergence of the TWG scenarios.
 
     python tools/convergence.py [--out docs/convergence.md] [--workers N] [--set FIELD=VALUE ...]
+                                [--cache DIR]
 
 Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4, 5e-5 (the
 default) and 2.5e-5 s, at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
@@ -13,14 +14,19 @@ with an IARV the change in percentage points of the IARV. Tolerances of issue 7:
 settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
 forces and VC, within 10 % for HIC; the bag's peak pressure and the side-wall spill's peak
 volume within 5 %. ``--set`` applies a scenario override to every variant
-(e.g. the face tension ``airbag.face_tension_radius_m=0.03``).
+(e.g. the face tension ``airbag.face_tension_radius_m=0.03``). ``--cache DIR`` keeps each
+finished variant's row there (one JSON file per variant, keyed by the code's git commit, the
+config, its settings and the overrides), so an interrupted run resumes where it stopped.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import math
 import os
+import subprocess
 import sys
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -162,6 +168,40 @@ def run(config: str, settings: dict, extra: tuple[str, ...] = ()) -> dict:
     return {"config": config, **settings, "status": result.status, **result.metrics}
 
 
+def _cache_path(cache: Path, commit: str, config: str, settings: dict,
+                extra: tuple[str, ...]) -> Path:
+    """Where one variant's row is kept: a hash of what decides its numbers."""
+    key = json.dumps([commit, config, sorted((k, repr(v)) for k, v in settings.items()),
+                      list(extra)])
+    return cache / f"{config}_{hashlib.sha256(key.encode()).hexdigest()[:16]}.json"
+
+
+def cached_run(config: str, settings: dict, extra: tuple[str, ...], cache: Path | None,
+               commit: str) -> dict:
+    """:func:`run`, read from or kept in ``cache`` (written whole or not at all)."""
+    if cache is None:
+        return run(config, settings, extra)
+    path = _cache_path(cache, commit, config, settings, extra)
+    if path.exists():
+        row = json.loads(path.read_text(encoding="utf-8"))
+        return {**row, **settings}
+    row = run(config, settings, extra)
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(row, default=str), encoding="utf-8")
+    tmp.replace(path)
+    return row
+
+
+def _commit() -> str:
+    """The code's git commit, with a mark when the work tree differs from it."""
+    def git(*a: str) -> str:
+        return subprocess.run(["git", "-C", str(ROOT), *a], capture_output=True,
+                              text=True).stdout.strip()
+    return git("rev-parse", "HEAD") + ("+dirty" if git("status", "--porcelain", "--",
+                                                        "oopdrake", "models", "scenarios")
+                                       else "")
+
+
 def variants() -> list[dict]:
     """The settings to run per config: the defaults, then each axis's other values."""
     out = [dict(DEFAULTS)]
@@ -246,11 +286,17 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="scenario override for every variant (repeatable)")
+    parser.add_argument("--cache", type=Path, default=None, metavar="DIR",
+                        help="keep each variant's row here and reuse it (resume)")
     args = parser.parse_args()
     extra = tuple(args.set)
+    if args.cache is not None:
+        args.cache.mkdir(parents=True, exist_ok=True)
+    commit = _commit()
     jobs = sorted(((c, v) for c in CONFIGS for v in variants()), key=lambda j: -cost(j[1]))
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        rows = list(pool.map(run, *zip(*jobs, strict=True), [extra] * len(jobs)))
+        rows = list(pool.map(cached_run, *zip(*jobs, strict=True), [extra] * len(jobs),
+                             [args.cache] * len(jobs), [commit] * len(jobs)))
     lines = ["# Convergence of the TWG scenarios", "",
              "Produced by `python tools/convergence.py`. Each table gives the relative change "
              "of every metric against the finest setting, and for the default the change in "
