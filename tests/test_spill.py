@@ -373,3 +373,48 @@ def test_an_edge_point_is_held_once_the_obstacle_comes_within_the_gate(gate_m):
     assert spill.held_now(context, np.full(n, d - 0.9 * gate_m), free).all()
     # Once held, a point is not tested again (it stays held: the state keeps it).
     assert not spill.held_now(context, np.full(n, d - 0.9 * gate_m), ~free).any()
+
+
+def test_the_cover_diagnostic_finds_where_a_lobe_runs_past_the_obstacle_edge():
+    """``SideWallSpill.flat_cover`` (``tools/lobe_cover.py``): a plate covering the whole face
+    but ending 1 cm beyond one footprint edge. Each pushing lobe's share of flat part on the
+    plate is the share of its strips whose foot on the mount lies in front of the plate,
+    counted here from the plate's rectangle; the lobes off that edge run past it."""
+    from pydrake.systems.analysis import Simulator
+
+    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+
+    y_c = -0.11  # plate centre, world y: its +y edge 1 cm beyond the footprint's (y = 0.08)
+    shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {y_c}, 0.9]")
+    scenario = load_scenario(FREE, [shifted, "duration_s=0.03"])
+    built = build_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, built.plant, built.bag, scenario.airbag.fire_time_s,
+                              scenario.duration_s)
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
+    context = spill.GetMyContextFromRoot(simulator.get_context())
+    strips = 12
+    cover = spill.flat_cover(context, strips=strips)
+    assert len(cover["push_n"]) > 50 and (cover["push_n"] > 0).all()
+    plate = built.plant.GetBodyByName("plate").index()
+    assert (cover["body"] == plate).all()
+    # The pushing points, their flat parts and their strips' feet on the mount, in the world.
+    g = spill.geometry
+    gap, body = spill._gaps.Eval(context)
+    idx = np.flatnonzero(body >= 0)
+    x = context.get_discrete_state(0).get_value()
+    q = spill.GetInputPort("panel_state").Eval(context)[: g.n_panels]
+    gauge = spill.GetInputPort("pressure_pa").Eval(context)[0] - AMBIENT_PRESSURE_PA
+    idx = idx[gauge * g.foot_push_m2(x, q, gap)[idx] > 0.0]
+    flat = lobe_contact_width_m(np.minimum(gap[idx], 2 * L / math.pi), L)
+    assert np.allclose(cover["flat_m"], flat)
+    normal = g.segment_normal_xy[g.sample_segment[idx]]
+    expected = np.zeros(len(idx))
+    for j in range(strips):
+        xy = g.sample_xy_m[idx] + ((j + 0.5) / strips * flat)[:, None] * normal
+        p_W = spill._X_WM.multiply(np.column_stack([xy, np.zeros(len(idx))]).T).T
+        expected += ((np.abs(p_W[:, 1] - y_c) < 0.2) & (np.abs(p_W[:, 2] - 0.9) < 0.2)) / strips
+    assert np.allclose(cover["same_body_share"], expected)
+    assert np.allclose(cover["any_obstacle_share"], expected)
+    assert expected.min() < 0.6 and expected.max() == 1.0  # the +y edge's lobes run past it

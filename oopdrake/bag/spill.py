@@ -209,6 +209,9 @@ class SpillGeometry:
     #: obstacle's cover of the edge is tested, and the segment each belongs to (S).
     sample_xy_m: np.ndarray
     sample_segment: np.ndarray
+    #: Outward unit normal (n, 2) of each segment's footprint edge in the module x–y plane:
+    #: the direction a lobe's flat part runs out from its edge.
+    segment_normal_xy: np.ndarray
     #: Whether lobes may open at all (False keeps the plain column).
     enabled: bool = True
 
@@ -229,7 +232,7 @@ class SpillGeometry:
             xy.append(mid[k] + s[:, None] * tangent[k])
             seg.append(np.full(m, k))
         return cls(panel, edge, mass, layout.strap_length_m, layout.n_panels,
-                   np.concatenate(xy), np.concatenate(seg), enabled)
+                   np.concatenate(xy), np.concatenate(seg), normal, enabled)
 
     def sample_share(self, inside: np.ndarray) -> np.ndarray:
         """Share of each segment's sample points flagged in ``inside`` (S), –."""
@@ -513,6 +516,42 @@ class SideWallSpill(LeafSystem):
                 forces = forces_on_bodies(self._body_index, body[hit][on], feet[on], push[on],
                                           self._axis, self._poses.Eval(context))
         output.set_value(forces)
+
+    def flat_cover(self, context: Context, strips: int = 12,
+                   tolerance_m: float = 5e-3) -> dict[str, np.ndarray]:
+        """Where the body-limited lobes' flat parts lie (a diagnostic, not part of the model).
+
+        For each held edge point whose lobe pushes a body at its foot: the body's index, the
+        push (N), its flat part f (m), and the shares of [0, f] out from the footprint edge
+        (``strips`` rays cast along the axis from the mount) over which the same body, or
+        any obstacle, lies within the lobe's thickness t + ``tolerance_m``. The model puts
+        the whole push on the body at the foot; the shares say how much of it lies there.
+        """
+        g = self.geometry
+        gap, body, hit, _ = self._feet(context)
+        gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
+        x = context.get_discrete_state(self._index).get_value()
+        q = self._panels.Eval(context)[: g.n_panels]
+        push = gauge * g.foot_push_m2(x, q, gap)[hit] if gauge > 0.0 else np.zeros(len(hit))
+        idx = hit[push > 0.0]
+        out = {"body": body[idx], "push_n": push[push > 0.0], "flat_m": np.zeros(len(idx)),
+               "same_body_share": np.zeros(len(idx)), "any_obstacle_share": np.zeros(len(idx))}
+        if not len(idx):
+            return out
+        t = g.sections(x, q, gap)[3][idx]
+        flat = np.maximum(lobe_contact_width_m(t, g.strap_length_m), 0.0)
+        normal = g.segment_normal_xy[g.sample_segment[idx]]
+        query = self._query.Eval(context)
+        for j in range(strips):
+            s = (j + 0.5) / strips * flat
+            xy = g.sample_xy_m[idx] + s[:, None] * normal
+            starts = self._X_WM.multiply(np.column_stack([xy, np.zeros(len(idx))]).T).T
+            d, b = cast_rays(query, starts, self._axis, g.strap_length_m, self._entry_prims)
+            lies = d <= t + tolerance_m
+            out["same_body_share"] += (lies & (b == body[idx])) / strips
+            out["any_obstacle_share"] += lies / strips
+        out["flat_m"] = flat
+        return out
 
     def held_now(self, context: Context, q_m: np.ndarray, held: np.ndarray) -> np.ndarray:
         """The edge sample points an obstacle holds back now (S, bool; see the class)."""
