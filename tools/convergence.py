@@ -15,8 +15,9 @@ settings within 5 % of the finest for peak rib/thorax deflection, deflection rat
 forces and VC, within 10 % for HIC; the bag's peak pressure and the side-wall spill's peak
 volume within 5 %. ``--set`` applies a scenario override to every variant
 (e.g. the face tension ``airbag.face_tension_radius_m=0.03``). ``--cache DIR`` keeps each
-finished variant's row there (one JSON file per variant, keyed by the code's git commit, the
-config, its settings and the overrides), so an interrupted run resumes where it stopped.
+finished variant's row there (one JSON file per variant, keyed by the git trees of the package,
+models and scenarios, the config, its settings and the overrides), so an interrupted run
+resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -193,13 +194,15 @@ def cached_run(config: str, settings: dict, extra: tuple[str, ...], cache: Path 
 
 
 def _commit() -> str:
-    """The code's git commit, with a mark when the work tree differs from it."""
+    """What the numbers depend on: the git trees of the package, the models and the scenarios
+    (so a commit to the tools or the docs keeps the cache), with a mark when the work tree
+    differs from them."""
     def git(*a: str) -> str:
         return subprocess.run(["git", "-C", str(ROOT), *a], capture_output=True,
                               text=True).stdout.strip()
-    return git("rev-parse", "HEAD") + ("+dirty" if git("status", "--porcelain", "--",
-                                                        "oopdrake", "models", "scenarios")
-                                       else "")
+    physics = ("oopdrake", "models", "scenarios")
+    trees = git("rev-parse", *(f"HEAD:{d}" for d in physics)).replace("\n", ",")
+    return trees + ("+dirty" if git("status", "--porcelain", "--", *physics) else "")
 
 
 def variants() -> list[dict]:
