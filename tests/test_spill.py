@@ -418,3 +418,11 @@ def test_the_cover_diagnostic_finds_where_a_lobe_runs_past_the_obstacle_edge():
     assert np.allclose(cover["same_body_share"], expected)
     assert np.allclose(cover["any_obstacle_share"], expected)
     assert expected.min() < 0.6 and expected.max() == 1.0  # the +y edge's lobes run past it
+    # The sensitivity experiment (tools/lobe_cover.py --push-where-it-lies) pushes the plate
+    # with each lobe's push times the share of its flat part on it, along the axis.
+    pushes = spill.pushes_where_the_flat_lies(context, strips=strips)
+    assert [f.body_index for f in pushes] == [plate]
+    axis = spill._axis
+    assert pushes[0].F_Bq_W.translational() @ axis == pytest.approx(
+        float(cover["push_n"] @ expected), rel=1e-9)
+    assert np.allclose(np.cross(pushes[0].F_Bq_W.translational(), axis), 0.0, atol=1e-9)

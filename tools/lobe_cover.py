@@ -1,6 +1,7 @@
 """Where the side-wall lobes' push lands: on the pushed body, on another, or over nothing.
 
     python tools/lobe_cover.py SCENARIO [FIELD=VALUE ...] [--every-s 5e-4] [--json OUT]
+    python tools/lobe_cover.py SCENARIO [FIELD=VALUE ...] --push-where-it-lies [--json OUT]
 
 Runs one scenario and, every ``--every-s`` after the inflator fires, asks the spill where
 the flat part of each body-limited lobe lies (:meth:`oopdrake.bag.spill.SideWallSpill.
@@ -9,6 +10,12 @@ edge point's foot; this tool reports, per pushed body, the push's impulse (N s) 
 shares of it whose flat part lies on that body, on any obstacle, or over nothing (beyond the
 body's outline), so that the assumption can be judged run by run. A diagnostic: it does not
 change the run.
+
+``--push-where-it-lies`` is a sensitivity experiment instead: the run is made with each
+lobe's push split over its flat part, each strip pushing the obstacle it lies on and the
+strips past every outline pushing nothing
+(:meth:`oopdrake.bag.spill.SideWallSpill.pushes_where_the_flat_lies`; not the work of the
+lobes' volume, so not a model), and the tool prints the run's occupant metrics.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ def main() -> int:
     parser.add_argument("overrides", nargs="*", metavar="FIELD=VALUE")
     parser.add_argument("--every-s", type=float, default=5e-4)
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--push-where-it-lies", action="store_true",
+                        help="run with the lobes' push where their flat parts lie (experiment)")
     args = parser.parse_args()
 
     from pydrake.multibody.tree import BodyIndex
@@ -43,6 +52,8 @@ def main() -> int:
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if args.push_where_it_lies:
+        return _experiment(scenario, args)
     built = build_diagram(scenario)
     spill = built.airbag.spill
     fire = scenario.airbag.fire_time_s
@@ -99,6 +110,34 @@ def main() -> int:
         args.json.write_text(json.dumps({"bodies": rows, "peak": peak}, indent=1),
                              encoding="utf-8")
     return 0
+
+
+#: Metrics the experiment prints (those present in the run).
+EXPERIMENT_METRICS = ("peak_rib_deflection_mm", "rib_upper_deflection_mm",
+                      "rib_middle_deflection_mm", "rib_lower_deflection_mm",
+                      "thorax_deflection_mm", "thorax_deflection_rate_mps", "vc_mps",
+                      "upper_neck_tension_n", "bag_peak_pressure_pa", "bag_impulse_thorax_ns")
+
+
+def _experiment(scenario, args) -> int:
+    """The run with the lobes' push where their flat parts lie; prints its metrics."""
+    from oopdrake.bag.spill import SideWallSpill
+    from oopdrake.simulate import run_scenario
+
+    def where_it_lies(self, context, output) -> None:
+        output.set_value(self.pushes_where_the_flat_lies(context))
+
+    SideWallSpill._calc_lobe_forces = where_it_lies  # before the diagram binds the port
+    result = run_scenario(scenario)
+    shown = {k: result.metrics[k] for k in EXPERIMENT_METRICS if k in result.metrics}
+    print(f"{args.scenario} {' '.join(args.overrides)} (push where the flat lies): "
+          f"{result.status}")
+    for k, v in shown.items():
+        print(f"  {k}: {v:.4g}")
+    if args.json is not None:
+        args.json.write_text(json.dumps({"status": result.status, **result.metrics},
+                                        default=str, indent=1), encoding="utf-8")
+    return 0 if result.status == "ok" else 1
 
 
 if __name__ == "__main__":

@@ -517,15 +517,15 @@ class SideWallSpill(LeafSystem):
                                           self._axis, self._poses.Eval(context))
         output.set_value(forces)
 
-    def flat_cover(self, context: Context, strips: int = 12,
-                   tolerance_m: float = 5e-3) -> dict[str, np.ndarray]:
+    def flat_strips(self, context: Context, strips: int = 12, tolerance_m: float = 5e-3):
         """Where the body-limited lobes' flat parts lie (a diagnostic, not part of the model).
 
-        For each held edge point whose lobe pushes a body at its foot: the body's index, the
-        push (N), its flat part f (m), and the shares of [0, f] out from the footprint edge
-        (``strips`` rays cast along the axis from the mount) over which the same body, or
-        any obstacle, lies within the lobe's thickness t + ``tolerance_m``. The model puts
-        the whole push on the body at the foot; the shares say how much of it lies there.
+        For each held edge point whose lobe pushes a body at its foot (``body``, ``push_n``,
+        its flat part ``flat_m``), ``strips`` rays cast along the axis from the mount at
+        even steps over [0, f] out from the footprint edge: per strip, the obstacle's body
+        (−1 for none), where the ray meets it (world, m) and whether it lies there, within
+        the lobe's thickness t + ``tolerance_m``. The model puts the whole push on the body
+        at the foot; the strips say where the flat part lies.
         """
         g = self.geometry
         gap, body, hit, _ = self._feet(context)
@@ -534,24 +534,53 @@ class SideWallSpill(LeafSystem):
         q = self._panels.Eval(context)[: g.n_panels]
         push = gauge * g.foot_push_m2(x, q, gap)[hit] if gauge > 0.0 else np.zeros(len(hit))
         idx = hit[push > 0.0]
-        out = {"body": body[idx], "push_n": push[push > 0.0], "flat_m": np.zeros(len(idx)),
-               "same_body_share": np.zeros(len(idx)), "any_obstacle_share": np.zeros(len(idx))}
-        if not len(idx):
-            return out
         t = g.sections(x, q, gap)[3][idx]
         flat = np.maximum(lobe_contact_width_m(t, g.strap_length_m), 0.0)
         normal = g.segment_normal_xy[g.sample_segment[idx]]
         query = self._query.Eval(context)
-        for j in range(strips):
-            s = (j + 0.5) / strips * flat
-            xy = g.sample_xy_m[idx] + s[:, None] * normal
+        strip_body, strip_point, strip_lies = [], [], []
+        for j in range(strips if len(idx) else 0):
+            xy = g.sample_xy_m[idx] + ((j + 0.5) / strips * flat)[:, None] * normal
             starts = self._X_WM.multiply(np.column_stack([xy, np.zeros(len(idx))]).T).T
             d, b = cast_rays(query, starts, self._axis, g.strap_length_m, self._entry_prims)
-            lies = d <= t + tolerance_m
-            out["same_body_share"] += (lies & (b == body[idx])) / strips
-            out["any_obstacle_share"] += lies / strips
-        out["flat_m"] = flat
-        return out
+            strip_body.append(b)
+            strip_point.append(starts + np.where(np.isfinite(d), d, 0.0)[:, None] * self._axis)
+            strip_lies.append((d <= t + tolerance_m) & (b >= 0))
+        shape = (strips, len(idx))
+        return {"body": body[idx], "push_n": push[push > 0.0], "flat_m": flat,
+                "strip_body": np.array(strip_body, dtype=int).reshape(shape),
+                "strip_point_W": np.array(strip_point).reshape(*shape, 3),
+                "strip_lies": np.array(strip_lies, dtype=bool).reshape(shape)}
+
+    def flat_cover(self, context: Context, strips: int = 12,
+                   tolerance_m: float = 5e-3) -> dict[str, np.ndarray]:
+        """:meth:`flat_strips` summed per pushing point: the shares of its flat part lying on
+        the pushed body (``same_body_share``) and on any obstacle (``any_obstacle_share``)."""
+        c = self.flat_strips(context, strips, tolerance_m)
+        lies = c["strip_lies"]
+        return {"body": c["body"], "push_n": c["push_n"], "flat_m": c["flat_m"],
+                "same_body_share": (lies & (c["strip_body"] == c["body"][None, :])).mean(axis=0)
+                if lies.size else np.zeros(len(c["body"])),
+                "any_obstacle_share": lies.mean(axis=0) if lies.size
+                else np.zeros(len(c["body"]))}
+
+    def pushes_where_the_flat_lies(self, context: Context, strips: int = 8,
+                                   tolerance_m: float = 5e-3) -> list:
+        """A sensitivity experiment, not the model (``tools/lobe_cover.py
+        --push-where-it-lies``): each pushing lobe's push split evenly over the strips of its
+        flat part (:meth:`flat_strips`), each strip pushing the obstacle it lies on where the
+        ray meets it and the strips past every outline pushing nothing. It is not the work
+        of the lobes' volume (which still grows with the foot's gap under the strips that
+        push nothing), so it says how far the answers move if the push lands where the flat
+        part lies, not what a sound lobe gives."""
+        c = self.flat_strips(context, strips, tolerance_m)
+        lies = c["strip_lies"]
+        if not lies.any():
+            return []
+        share = np.broadcast_to(c["push_n"][None, :] / strips, lies.shape)
+        return forces_on_bodies(self._body_index, c["strip_body"][lies],
+                                c["strip_point_W"][lies], share[lies], self._axis,
+                                self._poses.Eval(context))
 
     def held_now(self, context: Context, q_m: np.ndarray, held: np.ndarray) -> np.ndarray:
         """The edge sample points an obstacle holds back now (S, bool; see the class)."""
