@@ -92,24 +92,32 @@ PANEL_GRID_NOTE = (
     "at 10 × 13, the SID-IIs' peak rib 7.1 %): a lobe's push reached the occupant wherever a "
     "coarse edge panel touched, and an edge was tested only while its edge panel touched "
     "anything. Since each held point's lobe fills the gap to the body and pushes it where it "
-    "lies, and each edge point is held by its own gate, the 6yo's nominal run is within 1.5 % "
-    "between 10 × 13 and 14 × 18 (upper-neck tension 555.4, 565.7, 573.2 N at 6 × 8, 10 × 13, "
-    "14 × 18; 570.7 at 20 × 26 before the gate, which moves the 6yo by < 0.5 %) and the "
-    "SID-IIs' within 3.8 % (peak rib 20.72, 21.27, 20.94 mm); the 3yo's sternum rate is not "
-    "(8.9, 10.4, 11.3 m/s).\n\n"
+    "lies, and each edge point is held by its own gate (the tables above), the 6yo is within "
+    "2.0 % of 20 × 26 at 10 × 13 on every metric (upper-neck tension 1.1 %) and the SID-IIs "
+    "within 3.0 % on her ribs, rate, neck compressions and Nij, but not on her VC (7.2 % of "
+    "0.30 m/s), her HIC of 0.11 (10.0 %) or a neck tension under 1 N; the 3yo's sternum "
+    "deflection rate and VC are 7.2 / 8.2 % off (10.4 against 11.2 m/s: 10.1 points of its "
+    "IARV), its other metrics within 3 %. The 3yo's rate rises with the grid (8.9, 10.4, "
+    "10.6, 11.3, 11.2 m/s at 6 × 8, 10 × 13, 12 × 16, 14 × 18, 20 × 26) and falls as its flesh "
+    "meshes are refined (11.0, 10.4, 9.6, 9.2 m/s at × 2, × 1, × 1/2, × 1/4): the sternum's "
+    "contact is resolved by both, in opposite senses.\n\n"
     "The occupant's flesh meshes do not converge at the default hints (the smallest radius, "
-    "at least 10 mm): against a quarter of them the 3yo's sternum deflection rate is 6.3 % "
-    "off (8.6 points of its IARV, more than any panel-grid error), its deflection 4.5 % "
-    "(5.8 points), VC 10.9 %, neck compressions 9.0 / 6.1 %; the 6yo's VC 5.0 %; the SID-IIs' "
-    "VC 5.3 % and Nij 9.2 % (0.26 points). Half the hints are within 1.9 % of a quarter "
-    "everywhere but the 6yo's lower-neck tension (3.6 %) and the SID-IIs' Nij and HIC, and "
-    "cost about twice the run (3yo 138 against 71 s in the same pool). Twice the hints is "
-    "1.2–1.5 times faster and moves the 3yo's HIC by 70 % and its neck compressions by "
-    "39–57 %. The neck tensions also "
+    "at least 10 mm): against a quarter of them the 3yo's sternum deflection rate is 12.9 % "
+    "off (14.9 points of its IARV, more than any panel-grid error), its VC 16.1 %, its neck "
+    "tensions 7.6 / 13.2 %; the 6yo's lower-neck tension 6.2 %; the SID-IIs' Nij 8.3 % "
+    "(0.25 points) and upper-neck compression 7.2 %. Half the hints are within 5.0 % of a "
+    "quarter everywhere. Twice the hints moves the 3yo's HIC by 72 % and its Nij by 22 %. "
+    "The neck tensions also "
     "depend on the flesh modulus, an assumption (earlier 6yo trial: upper neck 79, 123, 155 N "
     "with all the dummy's moduli ×1, ×2, ×4).\n\n"
-    "The default step is 5e-5 s. At 1e-4 s the nominal runs are within 4.4 % of 2.5e-5 s "
-    "but on VC (SID-IIs 8.4 %) and HIC (7–11 %), and the face tension of"
+    "The hold gate is a modelling choice, not a resolution (`models/README.md`): at 2.5 mm "
+    "the 6yo's thorax deflection falls 12 % (3.8 against 4.3 mm, 1.2 points) and its VC "
+    "45 %, as points the face would cover are missed; from 5 to 20 mm its neck loads move by "
+    "less than 1 %, its thorax deflection by 1.8 % and its rate and VC (0.9 and 0.025 m/s) "
+    "by 4.5–5 %, and the SID-IIs' lobes hold 1.65–1.86 L.\n\n"
+    "The default step is 5e-5 s. At 1e-4 s the nominal runs are within 5.0 % of 2.5e-5 s "
+    "but on the SID-IIs' VC (5.7 %), on HIC (5.7–8.4 %, within its 10 %) and on her 2 N "
+    "upper-neck tension, and the face tension of"
     " 1.2 cm panels is capped at 2e-4 s for 4–11 ms (at 1e-4 s it is capped at 272 kPa "
     "gauge with 18 cm straps and 203 kPa with 14 cm ones; in the study's sealed A = 9, "
     "B = 0.14 m corner that held the 6yo's face slack for 85 ms). At 5e-5 s the cap is "
@@ -250,13 +258,14 @@ def capped(r: dict) -> str:
 
 
 def table(ref: dict, variants: list[dict], label, default: dict
-          ) -> tuple[list[str], bool, float]:
-    """Markdown rows of one comparison; whether the default is within tolerance; its worst
-    change in IARV points."""
+          ) -> tuple[list[str], list[tuple[str, float, float]], float]:
+    """Markdown rows of one comparison; the default's metrics out of tolerance (metric,
+    relative change, change in IARV points, NaN without an IARV); its worst change in IARV
+    points."""
     header = (["metric", "finest" + capped(ref)] + [label(r) + capped(r) for r in variants]
               + ["default Δ %IARV"])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    ok, worst_points = True, 0.0
+    out, worst_points = [], 0.0
     for metric, tol in TOLERANCES.items():
         if metric not in ref:
             continue
@@ -265,18 +274,19 @@ def table(ref: dict, variants: list[dict], label, default: dict
             change = relative(r.get(metric), ref[metric])
             mark = ""
             if r is default and change > tol:
-                mark, ok = " ✗", False
+                mark = " ✗"
+                out.append((metric, change, iarv_points(default, ref, metric)))
             cells.append(percent(change) + mark)
         points = iarv_points(default, ref, metric)
         if math.isfinite(points):
             worst_points = max(worst_points, points)
         cells.append("" if math.isnan(points) else f"{points:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
-    return lines, ok, worst_points
+    return lines, out, worst_points
 
 
 def compare(variants: list[dict], is_finest, order, label, default: dict
-            ) -> tuple[list[str], bool, float]:
+            ) -> tuple[list[str], list[tuple[str, float, float]], float]:
     """:func:`table` of ``variants`` against the one ``is_finest`` picks, the others sorted by
     ``order``."""
     ref = next(r for r in variants if is_finest(r))
@@ -313,7 +323,7 @@ def main() -> int:
              "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
-    verdict = {axis.key: True for axis in AXES}
+    failing: dict[str, list[str]] = {axis.key: [] for axis in AXES}
     worst: dict[str, float] = {}
     for config in CONFIGS:
         mine = [r for r in rows if r["config"] == config]
@@ -322,10 +332,13 @@ def main() -> int:
         for axis in AXES:
             others = {k: v for k, v in DEFAULTS.items() if k != axis.key}
             along = [r for r in mine if all(r[k] == v for k, v in others.items())]
-            rows_axis, ok, points = compare(along, lambda r, a=axis: r[a.key] == a.values[-1],
+            rows_axis, out, points = compare(along, lambda r, a=axis: r[a.key] == a.values[-1],
                                             lambda r, a=axis: a.values.index(r[a.key]),
                                             lambda r, a=axis: a.label(r[a.key]), default)
-            verdict[axis.key] &= ok
+            failing[axis.key] += [
+                f"{config} {m} {percent(c)}"
+                + ("" if math.isnan(pt) else f" ({pt:.2f} points of its IARV)")
+                for m, c, pt in out]
             if axis.key == "panels":
                 worst[config] = points
             lines += [f"{axis.title}:", "", *rows_axis, ""]
@@ -334,14 +347,17 @@ def main() -> int:
         lines += [f"Wall times ({', '.join(a.key for a in AXES)}): {walls}.", ""]
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
+    def verdict(key: str) -> str:
+        return ("yes" if not failing[key]
+                else "no (✗): " + "; ".join(failing[key]))
+
     for axis in AXES:
         if axis.key == "panels":
             continue
         lines.append(f"Default {axis.title.split(' (')[0].lower()} within tolerance of the "
-                     f"finest: {'yes' if verdict[axis.key] else 'no (✗)'}.")
-    lines.append(f"Default panel grid within tolerance of the finest: "
-                 f"{'yes' if verdict['panels'] else 'no (✗)'}; largest change of a metric with "
-                 "an IARV, in points of the IARV: "
+                     f"finest: {verdict(axis.key)}.")
+    lines.append(f"Default panel grid within tolerance of the finest: {verdict('panels')}. "
+                 "Largest change of a metric with an IARV, in points of the IARV: "
                  + ", ".join(f"{c} {p:.2f}" for c, p in worst.items()) + ".")
     text = "\n".join(lines) + "\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)
