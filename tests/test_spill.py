@@ -274,22 +274,29 @@ def test_a_face_on_a_ball_wraps_it_more_as_the_pressure_rises(soft_ball):
     assert high["touching"].max() > low["touching"].max()
 
 
-def test_a_plate_over_part_of_the_face_holds_the_edge_it_covers():
-    """The rigid plate moved sideways so that its edge crosses the bag's face: the edge points
-    it holds back (a ray along the deployment axis meets it within the strap length) are
-    exactly those in front of it, found by Drake's signed-distance query on the plate."""
+def _plate_moved_to(y_m: float):
+    """The free-deployment bag 30 ms against the rigid plate moved to world y = ``y_m``
+    (centre): the built diagram and the simulator at its end."""
     from pydrake.systems.analysis import Simulator
 
     from oopdrake.simulate import advance_folded_then_fired, build_diagram
 
-    edge_y_m = 0.0237  # world y of the plate's edge, between sample points
-    shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {0.2 + edge_y_m}, 0.9]")
+    shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {y_m}, 0.9]")
     scenario = load_scenario(FREE, [shifted, "duration_s=0.03"])
     built = build_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     advance_folded_then_fired(simulator, built.plant, built.bag, scenario.airbag.fire_time_s,
                               scenario.duration_s)
+    return built, simulator
+
+
+def test_a_plate_over_part_of_the_face_holds_the_edge_it_covers():
+    """The rigid plate moved sideways so that its edge crosses the bag's face: the edge points
+    it holds back (a ray along the deployment axis meets it within the strap length) are
+    exactly those in front of it, found by Drake's signed-distance query on the plate."""
+    edge_y_m = 0.0237  # world y of the plate's edge, between sample points
+    built, simulator = _plate_moved_to(0.2 + edge_y_m)
     spill = built.diagram.GetSubsystemByName("side_wall_spill")
     root = simulator.get_context()
     state = spill.GetOutputPort("state").Eval(spill.GetMyContextFromRoot(root))
@@ -380,18 +387,8 @@ def test_the_cover_diagnostic_finds_where_a_lobe_runs_past_the_obstacle_edge():
     but ending 1 cm beyond one footprint edge. Each pushing lobe's share of flat part on the
     plate is the share of its strips whose foot on the mount lies in front of the plate,
     counted here from the plate's rectangle; the lobes off that edge run past it."""
-    from pydrake.systems.analysis import Simulator
-
-    from oopdrake.simulate import advance_folded_then_fired, build_diagram
-
     y_c = -0.11  # plate centre, world y: its +y edge 1 cm beyond the footprint's (y = 0.08)
-    shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {y_c}, 0.9]")
-    scenario = load_scenario(FREE, [shifted, "duration_s=0.03"])
-    built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
-    simulator.Initialize()
-    advance_folded_then_fired(simulator, built.plant, built.bag, scenario.airbag.fire_time_s,
-                              scenario.duration_s)
+    built, simulator = _plate_moved_to(y_c)
     spill = built.diagram.GetSubsystemByName("side_wall_spill")
     context = spill.GetMyContextFromRoot(simulator.get_context())
     strips = 12

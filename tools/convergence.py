@@ -177,20 +177,20 @@ def run(config: str, settings: dict, extra: tuple[str, ...] = ()) -> dict:
     return {"config": config, **settings, "status": result.status, **result.metrics}
 
 
-def _cache_path(cache: Path, commit: str, config: str, settings: dict,
+def _cache_path(cache: Path, code_key: str, config: str, settings: dict,
                 extra: tuple[str, ...]) -> Path:
     """Where one variant's row is kept: a hash of what decides its numbers."""
-    key = json.dumps([commit, config, sorted((k, repr(v)) for k, v in settings.items()),
+    key = json.dumps([code_key, config, sorted((k, repr(v)) for k, v in settings.items()),
                       list(extra)])
     return cache / f"{config}_{hashlib.sha256(key.encode()).hexdigest()[:16]}.json"
 
 
 def cached_run(config: str, settings: dict, extra: tuple[str, ...], cache: Path | None,
-               commit: str) -> dict:
+               code_key: str) -> dict:
     """:func:`run`, read from or kept in ``cache`` (written whole or not at all)."""
     if cache is None:
         return run(config, settings, extra)
-    path = _cache_path(cache, commit, config, settings, extra)
+    path = _cache_path(cache, code_key, config, settings, extra)
     if path.exists():
         row = json.loads(path.read_text(encoding="utf-8"))
         return {**row, **settings}
@@ -201,7 +201,7 @@ def cached_run(config: str, settings: dict, extra: tuple[str, ...], cache: Path 
     return row
 
 
-def _commit() -> str:
+def _code_key() -> str:
     """What the numbers depend on: the git trees of the package, the models and the scenarios
     (so a commit to the tools or the docs keeps the cache), with a mark when the work tree
     differs from them."""
@@ -270,14 +270,14 @@ def table(ref: dict, variants: list[dict], label, default: dict
         if metric not in ref:
             continue
         cells = [metric, f"{ref[metric]:.4g}"]
+        points = iarv_points(default, ref, metric)
         for r in variants:
             change = relative(r.get(metric), ref[metric])
             mark = ""
             if r is default and change > tol:
                 mark = " ✗"
-                out.append((metric, change, iarv_points(default, ref, metric)))
+                out.append((metric, change, points))
             cells.append(percent(change) + mark)
-        points = iarv_points(default, ref, metric)
         if math.isfinite(points):
             worst_points = max(worst_points, points)
         cells.append("" if math.isnan(points) else f"{points:.2f}")
@@ -305,11 +305,11 @@ def main() -> int:
     extra = tuple(args.set)
     if args.cache is not None:
         args.cache.mkdir(parents=True, exist_ok=True)
-    commit = _commit()
+    code_key = _code_key()
     jobs = sorted(((c, v) for c in CONFIGS for v in variants()), key=lambda j: -cost(j[1]))
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(cached_run, *zip(*jobs, strict=True), [extra] * len(jobs),
-                             [args.cache] * len(jobs), [commit] * len(jobs)))
+                             [args.cache] * len(jobs), [code_key] * len(jobs)))
     lines = ["# Convergence of the TWG scenarios", "",
              "Produced by `python tools/convergence.py`. Each table gives the relative change "
              "of every metric against the finest setting, and for the default the change in "

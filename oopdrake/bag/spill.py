@@ -557,12 +557,10 @@ class SideWallSpill(LeafSystem):
         """:meth:`flat_strips` summed per pushing point: the shares of its flat part lying on
         the pushed body (``same_body_share``) and on any obstacle (``any_obstacle_share``)."""
         c = self.flat_strips(context, strips, tolerance_m)
-        lies = c["strip_lies"]
+        lies = c["strip_lies"]  # (strips, points): a mean over the strips, empty for none
         return {"body": c["body"], "push_n": c["push_n"], "flat_m": c["flat_m"],
-                "same_body_share": (lies & (c["strip_body"] == c["body"][None, :])).mean(axis=0)
-                if lies.size else np.zeros(len(c["body"])),
-                "any_obstacle_share": lies.mean(axis=0) if lies.size
-                else np.zeros(len(c["body"]))}
+                "same_body_share": (lies & (c["strip_body"] == c["body"][None, :])).mean(axis=0),
+                "any_obstacle_share": lies.mean(axis=0)}
 
     def pushes_where_the_flat_lies(self, context: Context, strips: int = 8,
                                    tolerance_m: float = 5e-3) -> list:
