@@ -28,6 +28,7 @@ from oopdrake.bag.layout import (
     DEFAULT_FOOTPRINT_WIDTH_M,
     BagLayout,
 )
+from oopdrake.bag.lobe_section import SECTION_POINTS
 from oopdrake.bag.membrane import PanelContact
 from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M
 from oopdrake.errors import UserError
@@ -147,6 +148,9 @@ class AirbagConfig:
     # point to be held back, m (a modelling choice: the rigid panels' stand-off from a body
     # they stop on, where fabric would drape; models/README.md).
     spill_hold_gate_m: float = ranged(HOLD_GATE_M, 1e-4, 0.05)
+    # Gauss points per smooth piece of a lobe's section (its own resolution: the lobe follows
+    # the obstacles above it; oopdrake.bag.lobe_section).
+    spill_section_points: int = ranged(SECTION_POINTS, 1, 32)
 
 
 @dataclass

@@ -9,25 +9,25 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from oopdrake.bag import lobe_kernel
 from oopdrake.bag.lobe_section import Obstacle, sections, stadium_m2
-from oopdrake.bag.raycast import (
-    box_entry,
-    box_shadow,
-    capsule_entry,
-    capsule_shadow,
-    ellipsoid_entry,
-    ellipsoid_shadow,
-)
+from oopdrake.bag.raycast import box_entry, capsule_entry, ellipsoid_entry
 
 L = 0.30
 Q_STAR = 2 * L / math.pi
 AXIS = np.array([0.0, 0.0, 1.0])
 
 SHAPES = {
-    "box": (box_entry, box_shadow, (np.array([0.05, 0.08, 0.03]),)),
-    "capsule": (capsule_entry, capsule_shadow, (0.04, 0.07)),
-    "ellipsoid": (ellipsoid_entry, ellipsoid_shadow, (np.array([0.06, 0.04, 0.09]),)),
+    "box": (box_entry, lobe_kernel.BOX, (np.array([0.05, 0.08, 0.03]),)),
+    "capsule": (capsule_entry, lobe_kernel.CAPSULE, (0.04, 0.07)),
+    "ellipsoid": (ellipsoid_entry, lobe_kernel.ELLIPSOID, (np.array([0.06, 0.04, 0.09]),)),
 }
+
+
+def _kernel_params(params: tuple) -> np.ndarray:
+    """The kernel's three shape numbers of a shape's parameters."""
+    values = np.concatenate([np.atleast_1d(np.asarray(v, float)) for v in params])
+    return np.concatenate([values, np.zeros(3 - len(values))])
 
 
 def _radius(kind: str, params: tuple) -> float:
@@ -40,7 +40,7 @@ def _radius(kind: str, params: tuple) -> float:
 def test_a_shadow_is_where_the_axial_lines_meet_the_shape(kind):
     """The shadow interval on a line equals the set of its points whose full axial line meets
     the shape, found by dense sampling (shapes in random orientations)."""
-    entry, shadow, params = SHAPES[kind]
+    entry, code, params = SHAPES[kind]
     rng = np.random.default_rng(3)
     checked = 0
     for _ in range(20):
@@ -52,13 +52,13 @@ def test_a_shadow_is_where_the_axial_lines_meet_the_shape(kind):
         s = np.linspace(-0.3, 0.3, 60001)
         pts = p0[None, :] + s[:, None] * n[None, :]
         met = np.isfinite(entry(pts, a, *params, 0.0))
-        lo, hi = shadow(p0[None, :], n[None, :], a, *params)
+        lo, hi = lobe_kernel.shadow(code, _kernel_params(params), p0, n, a)
         if met.any():
-            assert lo[0] == pytest.approx(s[met].min(), abs=2e-5)
-            assert hi[0] == pytest.approx(s[met].max(), abs=2e-5)
+            assert lo == pytest.approx(s[met].min(), abs=2e-5)
+            assert hi == pytest.approx(s[met].max(), abs=2e-5)
             checked += 1
         else:
-            assert not lo[0] < hi[0] - 2e-5
+            assert not lo < hi - 2e-5
     assert checked >= 8
 
 
@@ -148,7 +148,8 @@ def _moved(o: Obstacle, dx: np.ndarray, dtheta: np.ndarray) -> Obstacle:
 def test_the_loads_are_the_virtual_work_of_the_section():
     """For random scenes of the three shapes, the loads' virtual work under each body's small
     translation and rotation equals the change of S (central differences), and ∂S/∂h is the
-    change of S with h: the gas's p·dV is the work it does on the bodies and the panels."""
+    change of S with h: the gas's p·dV is the work it does on the bodies and the panels. (The
+    outlines' slopes across a line are taken over a strip of 1 µm here, the line's own.)"""
     rng = np.random.default_rng(5)
     p0 = np.column_stack([np.zeros(24), np.linspace(-0.09, 0.09, 24), np.zeros(24)])
     n = np.tile([1.0, 0.0, 0.0], (24, 1))
@@ -157,7 +158,7 @@ def test_the_loads_are_the_virtual_work_of_the_section():
     checked = 0
     for _ in range(6):
         scene = _random_scene(rng)
-        base = sections(p0, n, AXIS, h, L, scene, points=12)
+        base = sections(p0, n, AXIS, h, L, scene, points=12, strip_m=1e-6)
         for j, o in enumerate(scene):
             for mode in range(6):
                 v = np.zeros(6)

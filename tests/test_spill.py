@@ -312,52 +312,78 @@ def test_a_plate_over_part_of_the_face_holds_the_edge_it_covers():
     assert np.all(phi <= geometry.cap(state)) and phi.max() > 0.0
 
 
-def test_gap_sized_lobes_load_the_body_by_the_work_of_their_volume():
-    """Lobes that fill the gap to the obstacle (SpillGeometry.sections with gaps): Δp·∂V/∂gap
-    at each edge point is its push on the body, Δp·∂V/∂q its push on the edge panel, and
-    dV/dt their sum with the gaps' and travels' rates (finite differences); a lobe never pulls
-    the body, and without an obstacle in front every lobe is its edge's stadium."""
+def test_section_sized_lobes_load_the_panels_and_bodies_by_the_work_of_their_volume():
+    """Lobes whose edge points have sections S_k(h) (oopdrake.bag.lobe_section; here any
+    smooth function of the depth cap h = min(q, q*)): ∂V/∂S_k is the coefficient of each
+    point's body loads, Δp·∂V/∂q the load on the edge panel (through h and, past q*, the
+    lobe shutting), and dV/dt their sum with the openings', travels' and sections' rates
+    (finite differences); with every section the free one, the plain stadium."""
     layout = BagLayout(rows=4, cols=5, strap_length_m=L)
     geometry = SpillGeometry.of(layout, 0.25)
     rng = np.random.default_rng(11)
-    n, s = geometry.n, geometry.n_samples
-    held = rng.random(s) < 0.7
+    n, m = geometry.n, geometry.n_samples
+    held = rng.random(m) < 0.7
     state = np.concatenate([rng.uniform(0.0, 1.0, n), rng.uniform(-50.0, 50.0, n),
                             np.ones(n), held.astype(float)])
-    q = rng.uniform(0.2 * L, 0.9 * L, layout.n_panels)
-    gap = np.where(rng.random(s) < 0.8, rng.uniform(0.0, 0.7 * L, s), np.inf)
-    _, _, body, _ = geometry.sections(state, q, gap)
-    assert body.any() and (held & ~body).any()
-    push = geometry.foot_push_m2(state, q, gap)
-    assert (push >= 0.0).all() and (push[~body] == 0.0).all()
-    h = 1e-7
-    for k in np.flatnonzero(body)[:12]:
-        e = np.zeros(s)
-        e[k] = h
-        numeric = (geometry.volume_m3(state, q, gap + e)
-                   - geometry.volume_m3(state, q, gap - e)) / (2 * h)
-        assert push[k] == pytest.approx(numeric, abs=1e-9)
-    grad = geometry.volume_gradient_m2(state, q, gap)
+    q = rng.uniform(0.2 * L, 0.95 * L, layout.n_panels)  # some past q* = 2L/π
+    assert (q > 2 * L / math.pi).any()
+    alpha, beta = rng.uniform(0.0, 0.01, m), rng.uniform(0.0, 0.1, m)
+    body = rng.uniform(0.0, 0.005, m)  # the part of S the bodies set
+
+    def section(q_m, extra=0.0):
+        h = geometry.depth_cap_m(q_m)
+        return np.concatenate([alpha + beta * h + body + extra, beta, np.zeros(m)])
+
+    grad = geometry.volume_gradient_m2(state, q, section(q))
+    dq_h = 1e-7
     for i in range(len(q)):
         dq = np.zeros_like(q)
-        dq[i] = h
-        numeric = (geometry.volume_m3(state, q + dq, gap)
-                   - geometry.volume_m3(state, q - dq, gap)) / (2 * h)
+        dq[i] = dq_h
+        numeric = (geometry.volume_m3(state, q + dq, section(q + dq))
+                   - geometry.volume_m3(state, q - dq, section(q - dq))) / (2 * dq_h)
         assert grad[i] == pytest.approx(numeric, abs=1e-9)
+    coef = geometry.point_coefficients_m(state, q)
+    for k in np.flatnonzero(held)[:10]:
+        e = np.zeros(m)
+        e[k] = 1e-6
+        numeric = (geometry.volume_m3(state, q, section(q, e))
+                   - geometry.volume_m3(state, q, section(q, -e))) / 2e-6
+        assert coef[k] == pytest.approx(numeric, rel=1e-7, abs=1e-12)
+    assert (coef[~held] == 0.0).all()
     v = rng.uniform(-5.0, 5.0, layout.n_panels)
-    rate_gap = np.where(np.isfinite(gap), rng.uniform(-3.0, 3.0, s), 0.0)
+    rate = rng.uniform(-0.3, 0.3, m)
     dt = 1e-8
-    phi, rate = geometry.split(state)
+    phi, phi_rate = geometry.split(state)
     rest = state[2 * n:]
-    ahead = np.concatenate([phi + dt * rate, rate, rest])
-    behind = np.concatenate([phi - dt * rate, rate, rest])
-    numeric = (geometry.volume_m3(ahead, q + dt * v, gap + dt * rate_gap)
-               - geometry.volume_m3(behind, q - dt * v, gap - dt * rate_gap)) / (2 * dt)
-    assert geometry.dvdt_m3_per_s(state, q, v, gap, rate_gap) == pytest.approx(numeric,
-                                                                               rel=1e-6)
-    free = np.full(s, np.inf)
+    ahead = np.concatenate([phi + dt * phi_rate, phi_rate, rest])
+    behind = np.concatenate([phi - dt * phi_rate, phi_rate, rest])
+    numeric = (geometry.volume_m3(ahead, q + dt * v, section(q + dt * v, dt * rate))
+               - geometry.volume_m3(behind, q - dt * v, section(q - dt * v, -dt * rate))
+               ) / (2 * dt)
+    assert geometry.dvdt_m3_per_s(state, q, v, section(q), rate) == pytest.approx(numeric,
+                                                                                 rel=1e-6)
+    free = geometry.free_section(q)
     assert geometry.volume_m3(state, q, free) == pytest.approx(geometry.volume_m3(state, q),
                                                                rel=1e-12)
+    assert np.allclose(geometry.volume_gradient_m2(state, q, free),
+                       geometry.volume_gradient_m2(state, q), rtol=1e-12, atol=1e-15)
+
+
+def _plate_gap_m(built, spill, context) -> np.ndarray:
+    """Distance from each edge point on the mount to the plate along the deployment axis, m
+    (inf where the ray misses it), from the plate's box and pose in the scene graph."""
+    from pydrake.geometry import Role
+
+    from oopdrake.bag.raycast import box_entry
+
+    plant, inspector = built.plant, built.scene_graph.model_inspector()
+    (gid,) = inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(
+        plant.GetBodyByName("plate").index()), Role.kProximity)
+    box = inspector.GetShape(gid)
+    X_WG = spill.GetInputPort("geometry_query").Eval(context).GetPoseInWorld(gid)
+    R = X_WG.rotation().matrix()
+    half = 0.5 * np.array([box.width(), box.depth(), box.height()])
+    return box_entry((spill._starts_W - X_WG.translation()) @ R, R.T @ spill._axis, half, 0.0)
 
 
 @pytest.mark.parametrize("gate_m", [0.01, 0.02])
@@ -365,14 +391,12 @@ def test_an_edge_point_is_held_once_the_obstacle_comes_within_the_gate(gate_m):
     """The hold gate W (``airbag.spill_hold_gate_m``): with the face edge at depth q before the
     plate, which stands a gap d from the mount in front of every edge point, no point is held
     while d − q > W, and every one is once d − q < W."""
-    from oopdrake.bag.spill import cast_rays
     from oopdrake.simulate import build_diagram
 
     built = build_diagram(load_scenario(FREE, [PLATE, f"airbag.spill_hold_gate_m={gate_m}"]))
     spill = built.diagram.GetSubsystemByName("side_wall_spill")
     context = spill.GetMyContextFromRoot(built.diagram.CreateDefaultContext())
-    query = spill.GetInputPort("geometry_query").Eval(context)
-    gap, _ = cast_rays(query, spill._starts_W, spill._axis, L, spill._entry_prims)
+    gap = _plate_gap_m(built, spill, context)
     d = float(gap.min())
     assert np.isfinite(gap).all() and np.allclose(gap, d) and 2 * gate_m < d < L
     n, free = built.bag.layout.n_panels, np.zeros(spill.geometry.n_samples, dtype=bool)
@@ -380,46 +404,3 @@ def test_an_edge_point_is_held_once_the_obstacle_comes_within_the_gate(gate_m):
     assert spill.held_now(context, np.full(n, d - 0.9 * gate_m), free).all()
     # Once held, a point is not tested again (it stays held: the state keeps it).
     assert not spill.held_now(context, np.full(n, d - 0.9 * gate_m), ~free).any()
-
-
-def test_the_cover_diagnostic_finds_where_a_lobe_runs_past_the_obstacle_edge():
-    """``SideWallSpill.flat_cover`` (``tools/lobe_cover.py``): a plate covering the whole face
-    but ending 1 cm beyond one footprint edge. Each pushing lobe's share of flat part on the
-    plate is the share of its strips whose foot on the mount lies in front of the plate,
-    counted here from the plate's rectangle; the lobes off that edge run past it."""
-    y_c = -0.11  # plate centre, world y: its +y edge 1 cm beyond the footprint's (y = 0.08)
-    built, simulator = _plate_moved_to(y_c)
-    spill = built.diagram.GetSubsystemByName("side_wall_spill")
-    context = spill.GetMyContextFromRoot(simulator.get_context())
-    strips = 12
-    cover = spill.flat_cover(context, strips=strips)
-    assert len(cover["push_n"]) > 50 and (cover["push_n"] > 0).all()
-    plate = built.plant.GetBodyByName("plate").index()
-    assert (cover["body"] == plate).all()
-    # The pushing points, their flat parts and their strips' feet on the mount, in the world.
-    g = spill.geometry
-    gap, body = spill._gaps.Eval(context)
-    idx = np.flatnonzero(body >= 0)
-    x = context.get_discrete_state(0).get_value()
-    q = spill.GetInputPort("panel_state").Eval(context)[: g.n_panels]
-    gauge = spill.GetInputPort("pressure_pa").Eval(context)[0] - AMBIENT_PRESSURE_PA
-    idx = idx[gauge * g.foot_push_m2(x, q, gap)[idx] > 0.0]
-    flat = lobe_contact_width_m(np.minimum(gap[idx], 2 * L / math.pi), L)
-    assert np.allclose(cover["flat_m"], flat)
-    normal = g.segment_normal_xy[g.sample_segment[idx]]
-    expected = np.zeros(len(idx))
-    for j in range(strips):
-        xy = g.sample_xy_m[idx] + ((j + 0.5) / strips * flat)[:, None] * normal
-        p_W = spill._X_WM.multiply(np.column_stack([xy, np.zeros(len(idx))]).T).T
-        expected += ((np.abs(p_W[:, 1] - y_c) < 0.2) & (np.abs(p_W[:, 2] - 0.9) < 0.2)) / strips
-    assert np.allclose(cover["same_body_share"], expected)
-    assert np.allclose(cover["any_obstacle_share"], expected)
-    assert expected.min() < 0.6 and expected.max() == 1.0  # the +y edge's lobes run past it
-    # The sensitivity experiment (tools/lobe_cover.py --push-where-it-lies) pushes the plate
-    # with each lobe's push times the share of its flat part on it, along the axis.
-    pushes = spill.pushes_where_the_flat_lies(context, strips=strips)
-    assert [f.body_index for f in pushes] == [plate]
-    axis = spill._axis
-    assert pushes[0].F_Bq_W.translational() @ axis == pytest.approx(
-        float(cover["push_n"] @ expected), rel=1e-9)
-    assert np.allclose(np.cross(pushes[0].F_Bq_W.translational(), axis), 0.0, atol=1e-9)

@@ -52,6 +52,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
+from oopdrake.bag.lobe_section import SECTION_POINTS
 from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M, SpillGeometry
 from oopdrake.errors import UserError
 
@@ -85,6 +86,9 @@ class MembraneProperties:
     #: How close the obstacle in front of an edge point must come to the face edge to hold
     #: it, m (``oopdrake.bag.spill.HOLD_GATE_M``).
     spill_hold_gate_m: float = HOLD_GATE_M
+    #: Gauss points per smooth piece of a lobe's section
+    #: (``oopdrake.bag.lobe_section.SECTION_POINTS``).
+    spill_section_points: int = SECTION_POINTS
 
     def __post_init__(self) -> None:
         """Physical sanity of a directly built membrane (the scenario's ranges are checked on
@@ -94,6 +98,9 @@ class MembraneProperties:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise UserError(f"MembraneProperties.{name} = {value} must be finite and > 0")
+        if not (isinstance(self.spill_section_points, int) and self.spill_section_points >= 1):
+            raise UserError(f"MembraneProperties.spill_section_points = "
+                            f"{self.spill_section_points} must be an integer >= 1")
         if not (isinstance(self.strap_count, int) and self.strap_count >= 1):
             raise UserError(f"MembraneProperties.strap_count = {self.strap_count} must be an "
                             "integer >= 1")
@@ -256,8 +263,9 @@ class BagGeometry(LeafSystem):
 
     Inputs: ``panel_state`` (2n: travels m, velocities m/s), ``spill_state`` (the lobes of
     :class:`oopdrake.bag.spill.SideWallSpill`), optional ``contact_results``, optional
-    ``spill_gap_m`` and ``spill_foot_rate_mps`` (the gaps the lobes fill and their rates;
-    without them every lobe is its face edge's stadium).
+    ``spill_section`` and ``spill_section_rate_m2_per_s`` (the lobes' sections and their
+    rates from the bodies' motion, :class:`oopdrake.bag.spill.SideWallSpill`; without them
+    every lobe is its face edge's stadium).
     Outputs: ``volume_m3`` and ``dvdt_m3_per_s`` (panel columns plus lobes),
     ``leak_area_m2``, ``blocked_per_panel_m2`` (n), and ``log`` =
     [V, dV/dt, fabric area, blocked area, mean travel, max travel, unfolded fraction,
@@ -287,15 +295,16 @@ class BagGeometry(LeafSystem):
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
         self._contact = self.DeclareAbstractInputPort("contact_results",
                                                       AbstractValue.Make(_empty_contacts()))
-        # Optional: the lobes' gaps to the obstacles and their rates (SideWallSpill); without
-        # them every lobe is its face edge's stadium.
-        self._gap = self.DeclareVectorInputPort("spill_gap_m", handles.spill.n_samples)
-        self._foot_rate = self.DeclareVectorInputPort("spill_foot_rate_mps",
-                                                      handles.spill.n_samples)
+        # Optional: the lobes' sections and their rates (SideWallSpill); without them every
+        # lobe is its face edge's stadium.
+        self._section = self.DeclareVectorInputPort("spill_section",
+                                                    3 * handles.spill.n_samples)
+        self._section_rate = self.DeclareVectorInputPort("spill_section_rate_m2_per_s",
+                                                         handles.spill.n_samples)
         state = {self.input_port_ticket(self._state.get_index()),
                  self.input_port_ticket(self._lobes.get_index()),
-                 self.input_port_ticket(self._gap.get_index()),
-                 self.input_port_ticket(self._foot_rate.get_index())}
+                 self.input_port_ticket(self._section.get_index()),
+                 self.input_port_ticket(self._section_rate.get_index())}
         contact = {self.input_port_ticket(self._contact.get_index())}
         both = state | contact
         self._blocked_cache = self.DeclareCacheEntry(
@@ -351,21 +360,21 @@ class BagGeometry(LeafSystem):
     def _volumes_m3(self, context: Context) -> tuple[float, float]:
         """Panel columns plus lobes, and the lobes alone, m³."""
         q = self._state.Eval(context)[: self._n]
-        lobes = self._spill.volume_m3(self._lobes.Eval(context), q, self._gap_m(context))
+        lobes = self._spill.volume_m3(self._lobes.Eval(context), q, self._section_of(context))
         return self._layout.volume_m3(q) + lobes, lobes
 
     def _dvdt_m3_per_s(self, context: Context) -> float:
         """Rate of the panel columns plus lobes, m³/s."""
         x = self._state.Eval(context)
         q, v = x[: self._n], x[self._n:]
-        foot_rate = (self._foot_rate.Eval(context) if self._foot_rate.HasValue(context)
-                     else None)
+        rate = (self._section_rate.Eval(context) if self._section_rate.HasValue(context)
+                else None)
         return (self._layout.dvdt_m3_per_s(v)
                 + self._spill.dvdt_m3_per_s(self._lobes.Eval(context), q, v,
-                                            self._gap_m(context), foot_rate))
+                                            self._section_of(context), rate))
 
-    def _gap_m(self, context: Context) -> np.ndarray | None:
-        return self._gap.Eval(context) if self._gap.HasValue(context) else None
+    def _section_of(self, context: Context) -> np.ndarray | None:
+        return self._section.Eval(context) if self._section.HasValue(context) else None
 
     def _calc_volume(self, context: Context, output) -> None:
         output.SetAtIndex(0, self._volumes_m3(context)[0])
@@ -389,7 +398,7 @@ class BagGeometry(LeafSystem):
             self._layout.fabric_area_m2(q), self._blocked_area_m2(context),
             float(np.mean(q)), float(np.max(q)), float(np.mean(unfolded)),
             lobe_volume, self._spill.contact_area_m2(self._lobes.Eval(context), q,
-                                                     self._gap_m(context)),
+                                                     self._section_of(context)),
         ])
 
 
@@ -491,8 +500,9 @@ class MembraneLoad(LeafSystem):
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
-        # Optional: the lobes' gaps to the obstacles (SideWallSpill).
-        self._gap = self.DeclareVectorInputPort("spill_gap_m", handles.spill.n_samples)
+        # Optional: the lobes' sections (SideWallSpill).
+        self._section = self.DeclareVectorInputPort("spill_section",
+                                                    3 * handles.spill.n_samples)
         self.DeclareVectorOutputPort("panel_forces_n", self._n, self._calc)
 
     def face_tension_n_per_m(self, pressure_pa: np.ndarray | float) -> np.ndarray:
@@ -506,16 +516,16 @@ class MembraneLoad(LeafSystem):
 
     def panel_forces_n(self, pressure_pa: float, q_m: np.ndarray, v_mps: np.ndarray,
                        lobes: np.ndarray | None = None,
-                       gap_m: np.ndarray | None = None) -> np.ndarray:
+                       section: np.ndarray | None = None) -> np.ndarray:
         """Axial force on each panel (N, + outward); ``lobes`` is the spill state (none open
-        when omitted), ``gap_m`` its edge points' gaps to the obstacles (every lobe its edge's
+        when omitted), ``section`` its edge points' lobe sections (every lobe its edge's
         stadium when omitted)."""
         stretch = q_m - self._strap
         strap = np.where(stretch > 0.0, -self._k * stretch - self._c * v_mps, 0.0)
         strap = np.minimum(strap, 0.0)
         area = self._area
         if lobes is not None:
-            area = area + self._spill.volume_gradient_m2(lobes, q_m, gap_m)
+            area = area + self._spill.volume_gradient_m2(lobes, q_m, section)
         forces = (pressure_pa - self._p_amb) * area + strap
         tension = min(float(self.face_tension_n_per_m(pressure_pa)), self._max_tension)
         if tension > 0.0:  # none without a radius, below ambient, or with no room in the step
@@ -524,7 +534,8 @@ class MembraneLoad(LeafSystem):
 
     def _calc(self, context: Context, output) -> None:
         x = self._state.Eval(context)
-        gap = self._gap.Eval(context) if self._gap.HasValue(context) else None
+        section = self._section.Eval(context) if self._section.HasValue(context) else None
         forces = self.panel_forces_n(float(self._pressure.Eval(context)[0]),
-                                     x[: self._n], x[self._n:], self._lobes.Eval(context), gap)
+                                     x[: self._n], x[self._n:], self._lobes.Eval(context),
+                                     section)
         output.SetFromVector(forces)

@@ -62,14 +62,8 @@ from pydrake.systems.framework import (
 )
 
 from oopdrake.bag.layout import BagLayout
-from oopdrake.bag.raycast import (
-    box_entry,
-    box_hits,
-    capsule_entry,
-    capsule_hits,
-    ellipsoid_entry,
-    ellipsoid_hits,
-)
+from oopdrake.bag.lobe_section import SECTION_POINTS, Obstacle, sections
+from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
 from oopdrake.errors import UserError
 
 #: Default spacing of the points along the footprint edge at which the spill tests whether an
@@ -127,14 +121,8 @@ def lobe_contact_width_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
     return np.where((q_raw < 0.0) | (q_raw > big_l), 0.0, slope)
 
 
-_ENTRY = {capsule_hits: capsule_entry, box_hits: box_entry, ellipsoid_hits: ellipsoid_entry}
-
-
-def entry_primitives(primitives, body_of_geometry: dict) -> list:
-    """The spill's (geometry id, hit test, parameters, radius) with entry functions and the
-    body index of each geometry."""
-    return [(gid, _ENTRY[test], params, radius, int(body_of_geometry[gid]))
-            for gid, test, params, radius in primitives]
+#: The lobe section's name of each closed-form shape (:mod:`oopdrake.bag.lobe_section`).
+_SECTION_KIND = {capsule_hits: "capsule", box_hits: "box", ellipsoid_hits: "ellipsoid"}
 
 
 def rays_in_obstacle_frames(query: QueryObject, starts_W: np.ndarray, ends_W: np.ndarray,
@@ -153,42 +141,21 @@ def rays_in_obstacle_frames(query: QueryObject, starts_W: np.ndarray, ends_W: np
         yield k, (starts_W - p_WG[None, :]) @ R, R.T @ axis_W  # rows: R_GW·(p − p_WG)
 
 
-def cast_rays(query: QueryObject, starts_W: np.ndarray, axis_W: np.ndarray, reach_m: float,
-              prims) -> tuple[np.ndarray, np.ndarray]:
-    """(entry distance m, inf for none within ``reach_m``; body index int, −1 for none) of
-    rays from ``starts_W`` along ``axis_W`` on the obstacles ``prims`` (geometry id, entry
-    function, parameters, bounding radius, body index)."""
-    best = np.full(len(starts_W), np.inf)
-    body = np.full(len(starts_W), -1)
-    if len(starts_W) == 0:
-        return best, body
-    for k, p_G, d_G in rays_in_obstacle_frames(query, starts_W, starts_W + reach_m * axis_W,
-                                               axis_W, prims):
-        _, entry, params, _, b = prims[k]
-        t = entry(p_G, d_G, *params, 0.0)
-        closer = t < best
-        best = np.where(closer, t, best)
-        body = np.where(closer, b, body)
-    best = np.where(best <= reach_m, best, np.inf)
-    return best, np.where(np.isfinite(best), body, -1)
-
-
 def forces_on_bodies(body_index: dict, bodies: np.ndarray, points_W: np.ndarray,
-                     push_n: np.ndarray, axis_W: np.ndarray, poses) -> list:
-    """One ExternallyAppliedSpatialForce per body: pushes ``push_n`` along the axis at
+                     forces_W: np.ndarray, poses) -> list:
+    """One ExternallyAppliedSpatialForce per body: the forces ``forces_W`` (C × 3, N) at
     ``points_W`` on ``bodies`` (int indices), summed about each body's origin."""
-    forces = []
+    out = []
     for i in np.unique(bodies):
         sel = bodies == i
-        f = push_n[sel].sum() * axis_W
         r = points_W[sel] - poses[int(i)].translation()[None, :]
-        tau = np.cross(r, push_n[sel][:, None] * axis_W[None, :]).sum(axis=0)
         force = ExternallyAppliedSpatialForce()
         force.body_index = body_index[int(i)]
         force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(tau, f)
-        forces.append(force)
-    return forces
+        force.F_Bq_W = SpatialForce(np.cross(r, forces_W[sel]).sum(axis=0),
+                                    forces_W[sel].sum(axis=0))
+        out.append(force)
+    return out
 
 
 @dataclass(frozen=True)
@@ -273,104 +240,123 @@ class SpillGeometry:
     def _dg(self, q_m: np.ndarray) -> np.ndarray:
         return lobe_contact_width_m(q_m[self.panel], self.strap_length_m)
 
-    def sections(self, state: np.ndarray, q_m: np.ndarray, gap_m: np.ndarray | None
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Per segment the mean cross-section ḡ over its held points (m²/m); per edge point
-        its weight 1/n_held (0 where not held), whether its lobe is body-limited, and its
-        thickness t = min(gap, q*) (m).
+    def depth_cap_m(self, q_m: np.ndarray) -> np.ndarray:
+        """h = min(q, q*) of each edge point's lobe (S), m: the depth its face edge allows."""
+        q_star = 2.0 * self.strap_length_m / math.pi
+        return np.clip(q_m[self.panel[self.sample_segment]], 0.0, q_star)
 
-        With ``gap_m`` (the distance from the mount to the obstacle in front of each edge
-        point along the axis, inf for none) a held point's lobe fills the gap it lies in,
-        g(min(gap, q*)), but no more than its face edge's stadium g(q) allows (so it still
-        shuts as the edge reaches its strap); without it every lobe is g(q) (body-limited
-        nowhere).
-        """
-        g_edge = self._g(q_m)
-        if gap_m is None:
-            none = np.zeros(self.n_samples)
-            return g_edge, none, none.astype(bool), none
+    def _shut(self, q_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per segment r(q) = g(q)/g(min(q, q*)) and dr/dq (1/m): past q* the edge panel
+        draws its lobe shut, g falling to 0 at q = L, whatever the obstacles."""
+        q_star = 2.0 * self.strap_length_m / math.pi
+        q = q_m[self.panel]
+        g_star = lobe_area_m2_per_m(np.array([q_star]), self.strap_length_m)[0]
+        past = q > q_star
+        r = np.where(past, self._g(q_m) / g_star, 1.0)
+        return r, np.where(past, self._dg(q_m) / g_star, 0.0)
+
+    def free_section(self, q_m: np.ndarray) -> np.ndarray:
+        """The section input of a spill with no obstacle in front of any edge point
+        (``section`` layout: S = g(h), ∂S/∂h = L/2 − πh/4, nothing on a body)."""
+        h = self.depth_cap_m(q_m)
+        return np.concatenate([lobe_area_m2_per_m(h, self.strap_length_m),
+                               0.5 * self.strap_length_m - 0.25 * math.pi * h,
+                               np.zeros(self.n_samples)])
+
+    def weights(self, state: np.ndarray) -> np.ndarray:
+        """Each edge point's share of its segment's lobe: 1/n_held where held, else 0."""
         held = self.held(state)
         n_held = np.bincount(self.sample_segment, weights=held.astype(float), minlength=self.n)
-        weight = np.where(held, 1.0 / np.maximum(n_held[self.sample_segment], 1.0), 0.0)
-        q_star = 2.0 * self.strap_length_m / math.pi
-        t = np.minimum(gap_m, q_star)
-        g_body = lobe_area_m2_per_m(t, self.strap_length_m)
-        g_edge_k = g_edge[self.sample_segment]
-        body = held & (g_body < g_edge_k)
-        g_k = np.where(body, g_body, g_edge_k)
-        mean = np.bincount(self.sample_segment, weights=weight * g_k, minlength=self.n)
-        return np.where(n_held > 0, mean, g_edge), weight, body, t
+        return np.where(held, 1.0 / np.maximum(n_held[self.sample_segment], 1.0), 0.0)
+
+    def point_coefficients_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
+        """∂V/∂S_k of each edge point (S), m: l·φ·(1/n_held)·r(q) of its segment; times the
+        gauge pressure and its section's load vectors, the force on the bodies."""
+        phi, _ = self.split(state)
+        r, _ = self._shut(q_m)
+        seg = self.sample_segment
+        return (self.edge_m * phi * r)[seg] * self.weights(state)
+
+    def _unpack(self, section: np.ndarray | None, q_m: np.ndarray):
+        s = self.free_section(q_m) if section is None else np.asarray(section)
+        m = self.n_samples
+        return s[:m], s[m:2 * m], s[2 * m:3 * m]
+
+    def mean_section_m2(self, state: np.ndarray, q_m: np.ndarray,
+                        section: np.ndarray | None = None) -> np.ndarray:
+        """Per segment ḡ = r(q)·(mean S over its held points), m²/m; g(q) where none is held
+        (a shut lobe's), and everywhere without ``section``."""
+        if section is None:
+            return self._g(q_m)
+        big_s, _, _ = self._unpack(section, q_m)
+        r, _ = self._shut(q_m)
+        held = self.held(state)
+        n_held = np.bincount(self.sample_segment, weights=held.astype(float), minlength=self.n)
+        mean = np.bincount(self.sample_segment, weights=self.weights(state) * big_s,
+                           minlength=self.n)
+        return np.where(n_held > 0, r * mean, self._g(q_m))
 
     def volume_m3(self, state: np.ndarray, q_m: np.ndarray,
-                  gap_m: np.ndarray | None = None) -> float:
-        """Gas volume of all lobes, Σ l·φ·ḡ, m³ (ḡ = g(q) without ``gap_m``)."""
+                  section: np.ndarray | None = None) -> float:
+        """Gas volume of all lobes, Σ l·φ·ḡ, m³ (no obstacle: every section g(h))."""
         phi, _ = self.split(state)
-        g_bar, _, _, _ = self.sections(state, q_m, gap_m)
-        return float(np.sum(self.edge_m * phi * g_bar))
+        return float(np.sum(self.edge_m * phi * self.mean_section_m2(state, q_m, section)))
 
-    def foot_push_m2(self, state: np.ndarray, q_m: np.ndarray, gap_m: np.ndarray
-                     ) -> np.ndarray:
-        """∂V/∂gap at each edge point, m² (× gauge pressure = the lobe's push on the obstacle
-        at the point's foot, along the axis); 0 where the lobe is edge-limited."""
-        _, weight, body, t = self.sections(state, q_m, gap_m)
-        return self._foot_push(self.split(state)[0], weight, body, t)
-
-    def _foot_push(self, phi: np.ndarray, weight: np.ndarray, body: np.ndarray,
-                   t: np.ndarray) -> np.ndarray:
-        """:meth:`foot_push_m2` from the openings and :meth:`sections`' per-point terms."""
-        dg = lobe_contact_width_m(t, self.strap_length_m)
-        seg = self.sample_segment
-        return np.where(body, (self.edge_m * phi)[seg] * weight * np.maximum(dg, 0.0), 0.0)
-
-    def mean_width_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
-        """Each lobe's cross-section over its thickness, φ·g(q)/q, m (0 where shut)."""
+    def mean_width_m(self, state: np.ndarray, q_m: np.ndarray,
+                     section: np.ndarray | None = None) -> np.ndarray:
+        """Each lobe's cross-section over its thickness, φ·ḡ/q, m (0 where shut)."""
         phi, _ = self.split(state)
         q = q_m[self.panel]
-        return np.where(q > 0.0, phi * self._g(q_m) / np.maximum(q, 1e-9), 0.0)
-
-    def _edge_share(self, weight: np.ndarray, body: np.ndarray) -> np.ndarray:
-        """Per segment the share of its held points whose lobe is edge-limited, from
-        :meth:`sections`' weights and body-limited flags (1 where none is held, as without
-        gaps)."""
-        share = np.bincount(self.sample_segment, weights=weight * ~body, minlength=self.n)
-        any_held = np.bincount(self.sample_segment, weights=weight > 0.0, minlength=self.n)
-        return np.where(any_held > 0, share, 1.0)
+        g_bar = self.mean_section_m2(state, q_m, section)
+        return np.where(q > 0.0, phi * g_bar / np.maximum(q, 1e-9), 0.0)
 
     def contact_area_m2(self, state: np.ndarray, q_m: np.ndarray,
-                        gap_m: np.ndarray | None = None) -> float:
-        """Flat parts of the lobes, Σ l·φ·f, m²: where they press the obstacle and the mount."""
-        phi, _ = self.split(state)
-        _, weight, body, t = self.sections(state, q_m, gap_m)
-        edge = np.sum(self.edge_m * phi * self._edge_share(weight, body)
-                      * np.maximum(self._dg(q_m), 0.0))
-        foot = 0.0 if gap_m is None else float(self._foot_push(phi, weight, body, t).sum())
-        return float(edge) + foot
+                        section: np.ndarray | None = None) -> float:
+        """Flat parts of the lobes lying on the obstacles, Σ_k ∂V/∂S_k · (its contact), m²
+        (none without ``section``)."""
+        if section is None:
+            return 0.0
+        _, _, contact = self._unpack(section, q_m)
+        return float(self.point_coefficients_m(state, q_m) @ contact)
 
-    def dvdt_m3_per_s(self, state: np.ndarray, q_m: np.ndarray, v_mps: np.ndarray,
-                      gap_m: np.ndarray | None = None,
-                      foot_rate_mps: np.ndarray | None = None) -> float:
-        """Rate of the lobes' volume, m³/s: Σ l·(φ̇·ḡ + φ·∂ḡ/∂q·q̇) + Σ ∂V/∂gap·ġap."""
-        phi, rate = self.split(state)
-        g_bar, weight, body, t = self.sections(state, q_m, gap_m)
-        share = self._edge_share(weight, body)
-        out = float(np.sum(self.edge_m * (rate * g_bar
-                                          + phi * share * self._dg(q_m) * v_mps[self.panel])))
-        if gap_m is not None and foot_rate_mps is not None:
-            out += float(self._foot_push(phi, weight, body, t) @ foot_rate_mps)
-        return out
+    def _panel_rate_m2(self, state: np.ndarray, q_m: np.ndarray,
+                       section: np.ndarray | None) -> np.ndarray:
+        """∂V/∂q of each segment's lobe for its edge panel's travel, m²."""
+        phi, _ = self.split(state)
+        if section is None:
+            return self.edge_m * phi * self._dg(q_m)
+        big_s, dsdh, _ = self._unpack(section, q_m)
+        r, dr = self._shut(q_m)
+        q_star = 2.0 * self.strap_length_m / math.pi
+        seg = self.sample_segment
+        below = (q_m[self.panel] < q_star)[seg]
+        w = self.weights(state)
+        per_point = w * (dr[seg] * big_s + r[seg] * np.where(below, dsdh, 0.0))
+        held_any = np.bincount(seg, weights=w, minlength=self.n) > 0.0
+        mean = np.bincount(seg, weights=per_point, minlength=self.n)
+        return self.edge_m * phi * np.where(held_any, mean, self._dg(q_m))
 
     def volume_gradient_m2(self, state: np.ndarray, q_m: np.ndarray,
-                           gap_m: np.ndarray | None = None) -> np.ndarray:
+                           section: np.ndarray | None = None) -> np.ndarray:
         """∂V/∂q of the lobes for each panel's travel, m² (× gauge pressure = the load)."""
-        phi, _ = self.split(state)
         out = np.zeros(self.n_panels)
-        _, weight, body, _ = self.sections(state, q_m, gap_m)
-        np.add.at(out, self.panel,
-                  self.edge_m * phi * self._edge_share(weight, body) * self._dg(q_m))
+        np.add.at(out, self.panel, self._panel_rate_m2(state, q_m, section))
+        return out
+
+    def dvdt_m3_per_s(self, state: np.ndarray, q_m: np.ndarray, v_mps: np.ndarray,
+                      section: np.ndarray | None = None,
+                      section_rate_m2_per_s: np.ndarray | None = None) -> float:
+        """Rate of the lobes' volume, m³/s: Σ l·φ̇·ḡ + Σ ∂V/∂q·q̇ + Σ_k ∂V/∂S_k·Ṡ_k (the
+        sections' rates from the bodies' motion)."""
+        _, rate = self.split(state)
+        out = float(np.sum(self.edge_m * rate * self.mean_section_m2(state, q_m, section)))
+        out += float(self._panel_rate_m2(state, q_m, section) @ v_mps[self.panel])
+        if section_rate_m2_per_s is not None:
+            out += float(self.point_coefficients_m(state, q_m) @ section_rate_m2_per_s)
         return out
 
     def step(self, state: np.ndarray, q_m: np.ndarray, held_now: np.ndarray,
-             gauge_pa: float, dt_s: float, gap_m: np.ndarray | None = None) -> np.ndarray:
+             gauge_pa: float, dt_s: float, section: np.ndarray | None = None) -> np.ndarray:
         """The state one period on (semi-implicit Euler, inelastic at shut and at the cap).
 
         ``held_now``: the edge sample points an obstacle holds back now (S, bool); once held a
@@ -384,7 +370,7 @@ class SpillGeometry:
         gate = cap > 0.0
         # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
         inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
-        drive = gauge_pa * self.edge_m * self.sections(state, q_m, gap_m)[0]
+        drive = gauge_pa * self.edge_m * self.mean_section_m2(state, q_m, section)
         rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
         phi_next = phi + dt_s * rate
         stopped = (phi_next >= cap) | (phi_next <= 0.0)
@@ -399,9 +385,10 @@ class SideWallSpill(LeafSystem):
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``geometry_query`` (the scene
     graph's query object), ``body_poses`` and ``body_spatial_velocities`` (the plant's).
     Outputs: ``state`` (per segment the opening φ, its rate 1/s and its cap, then per edge
-    point whether it is held: :attr:`SpillGeometry.state_size`), ``gap_m`` (per edge point
-    the distance from the mount to the obstacle in front, inf where not held or clear) and
-    ``foot_rate_mps`` (its rate) for :class:`oopdrake.bag.membrane.BagGeometry` and
+    point whether it is held: :attr:`SpillGeometry.state_size`), ``section`` (per edge
+    point its lobe's section S, ∂S/∂h and flat part on bodies,
+    :meth:`SpillGeometry.free_section`'s layout) and ``section_rate_m2_per_s`` (dS/dt from
+    the bodies' motion) for :class:`oopdrake.bag.membrane.BagGeometry` and
     :class:`oopdrake.bag.membrane.MembraneLoad`; ``lobe_forces`` (the lobes' push on the
     obstacles' bodies) for the plant's applied spatial force input.
 
@@ -411,12 +398,14 @@ class SideWallSpill(LeafSystem):
     ``ignored_geometry_ids``, the bag's panels and its mount). ``obstacles`` ({geometry id:
     shape} of the scene's other proximity geometries, every one a box, capsule, ellipsoid or
     sphere, so that rays are cast in closed form) and ``body_of_geometry`` ({geometry id: body
-    index}) name what the lobes meet and push.
+    index}) name what the lobes meet and push; ``section_points`` is the Gauss points per
+    smooth piece of a lobe's section (:mod:`oopdrake.bag.lobe_section`).
     """
 
     def __init__(self, geometry: SpillGeometry, X_WM: RigidTransform, ignored_geometry_ids,
                  ambient_pressure_pa: float, period_s: float, obstacles: dict,
-                 body_of_geometry: dict, gate_m: float = HOLD_GATE_M) -> None:
+                 body_of_geometry: dict, gate_m: float = HOLD_GATE_M,
+                 section_points: int = SECTION_POINTS) -> None:
         super().__init__()
         self.geometry = geometry
         self._X_WM = X_WM
@@ -433,10 +422,20 @@ class SideWallSpill(LeafSystem):
                             "(set airbag.spill: none, or use those shapes)")
         #: (geometry id, ray test, parameters, bounding radius m) of every obstacle.
         self._primitives = [(gid, *test) for gid, test in primitives.items()]
-        self._entry_prims = entry_primitives(self._primitives, body_of_geometry)
+        #: (geometry id, section kind, parameters, bounding radius m, body index) of each.
+        self._obstacles = [(gid, _SECTION_KIND[test], params, radius,
+                            int(body_of_geometry[gid]))
+                           for gid, test, params, radius in self._primitives]
+        self._points = section_points
         self._body_index = {int(b): b for b in body_of_geometry.values()}
         self._starts_W = X_WM.multiply(np.column_stack(
             [geometry.sample_xy_m, np.zeros(geometry.n_samples)]).T).T
+        R_WM = X_WM.rotation().matrix()
+        normal_xy = geometry.segment_normal_xy[geometry.sample_segment]
+        per_segment = np.bincount(geometry.sample_segment, minlength=geometry.n)
+        #: Width of edge each point stands for, m (its segment's length over its points).
+        self._strips = (geometry.edge_m / per_segment)[geometry.sample_segment]
+        self._normals_W = np.column_stack([normal_xy, np.zeros(geometry.n_samples)]) @ R_WM.T
         self._p_amb = ambient_pressure_pa
         self._period = period_s
         n_panels = geometry.n_panels
@@ -453,132 +452,91 @@ class SideWallSpill(LeafSystem):
         self.DeclareStateOutputPort("state", self._index)
         xd = {self.discrete_state_ticket(self._index)}
         query = {self.input_port_ticket(self._query.get_index())}
-        self._gaps = self.DeclareCacheEntry(
-            "gaps", ValueProducer(allocate=AbstractValue.Make((np.zeros(0), np.zeros(0))).Clone,
-                                  calc=self._calc_gaps), prerequisites_of_calc=xd | query)
-        self.DeclareVectorOutputPort(
-            "gap_m", geometry.n_samples,
-            lambda context, out: out.SetFromVector(self._gaps.Eval(context)[0]),
-            prerequisites_of_calc=xd | query)
-        kin = xd | query | {self.input_port_ticket(p.get_index())
-                            for p in (self._poses, self._vels)}
-        self.DeclareVectorOutputPort("foot_rate_mps", geometry.n_samples,
-                                     self._calc_foot_rate, prerequisites_of_calc=kin)
+        panels = {self.input_port_ticket(self._panels.get_index())}
+        self._sections = self.DeclareCacheEntry(
+            "sections", ValueProducer(allocate=AbstractValue.Make((np.zeros(0, int), None)).Clone,
+                                      calc=self._calc_sections),
+            prerequisites_of_calc=xd | query | panels)
+        self.DeclareVectorOutputPort("section", 3 * geometry.n_samples, self._calc_section,
+                                     prerequisites_of_calc=xd | query | panels)
+        kin = xd | query | panels | {self.input_port_ticket(p.get_index())
+                                     for p in (self._poses, self._vels)}
+        self.DeclareVectorOutputPort("section_rate_m2_per_s", geometry.n_samples,
+                                     self._calc_section_rate, prerequisites_of_calc=kin)
         self.DeclareAbstractOutputPort(
             "lobe_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
             self._calc_lobe_forces)
 
-    def _calc_gaps(self, context: Context, value) -> None:
-        """(gap m from the mount to the first obstacle in front of each held edge point, inf
-        for none or not held; that obstacle's body index, −1 for none)."""
+    def _calc_sections(self, context: Context, value) -> None:
+        """(the held edge points' indices, their lobe sections: :func:`lobe_section.sections`
+        on the obstacles at their poses now; None where none is held)."""
         g = self.geometry
         x = context.get_discrete_state(self._index).get_value()
         held = np.flatnonzero(g.held(x))
-        gap = np.full(g.n_samples, np.inf)
-        body = np.full(g.n_samples, -1)
-        if len(held):
-            t, b = cast_rays(self._query.Eval(context), self._starts_W[held], self._axis,
-                             g.strap_length_m, self._entry_prims)
-            gap[held], body[held] = t, b
-        value.set_value((gap, body))
+        if len(held) == 0:
+            value.set_value((held, None))
+            return
+        q = self._panels.Eval(context)[: g.n_panels]
+        query = self._query.Eval(context)
+        obstacles = []
+        for gid, kind, params, radius, body in self._obstacles:
+            X = query.GetPoseInWorld(gid)
+            obstacles.append(Obstacle(kind, params, X.rotation().matrix(), X.translation(),
+                                      body, radius))
+        value.set_value((held, sections(self._starts_W[held], self._normals_W[held],
+                                        self._axis, g.depth_cap_m(q)[held], g.strap_length_m,
+                                        obstacles, self._points, self._strips[held])))
 
-    def _feet(self, context: Context):
-        gap, body = self._gaps.Eval(context)
-        hit = np.flatnonzero(body >= 0)
-        return gap, body, hit, self._starts_W[hit] + gap[hit, None] * self._axis[None, :]
+    def _calc_section(self, context: Context, output) -> None:
+        """Per edge point S, ∂S/∂h and the flat part on bodies (the free lobe's where not
+        held): :meth:`SpillGeometry.free_section`'s layout."""
+        g = self.geometry
+        q = self._panels.Eval(context)[: g.n_panels]
+        out = g.free_section(q)
+        held, sec = self._sections.Eval(context)
+        if sec is not None:
+            m = g.n_samples
+            out[held] = sec.section_m2
+            out[m + held] = sec.dsection_dh_m
+            out[2 * m + held] = sec.contact_m
+        output.SetFromVector(out)
 
-    def _calc_foot_rate(self, context: Context, output) -> None:
-        """Rate of each held point's gap: the obstacle's foot point velocity along the axis."""
-        _, body, hit, feet = self._feet(context)
+    def _load_velocities(self, context: Context, sec) -> np.ndarray:
+        """Velocity (C × 3, m/s) of the bodies' material points where the section loads act."""
+        poses, vels = self._poses.Eval(context), self._vels.Eval(context)
+        out = np.zeros((len(sec.load_body), 3))
+        for i in np.unique(sec.load_body):
+            sel = sec.load_body == i
+            V = vels[int(i)]
+            r = sec.load_at_W[sel] - poses[int(i)].translation()[None, :]
+            out[sel] = V.translational()[None, :] + np.cross(V.rotational()[None, :], r)
+        return out
+
+    def _calc_section_rate(self, context: Context, output) -> None:
+        """Per edge point dS/dt from the bodies' motion, m²/s (0 where not held)."""
         out = np.zeros(self.geometry.n_samples)
-        if len(hit):
-            poses, vels = self._poses.Eval(context), self._vels.Eval(context)
-            for i in np.unique(body[hit]):
-                sel = body[hit] == i
-                V = vels[int(i)]
-                r = feet[sel] - poses[int(i)].translation()[None, :]
-                v = V.translational()[None, :] + np.cross(V.rotational()[None, :], r)
-                out[hit[sel]] = v @ self._axis
+        held, sec = self._sections.Eval(context)
+        if sec is not None and len(sec.load_body):
+            out[held] = sec.rate_m2_per_s(self._load_velocities(context, sec))
         output.SetFromVector(out)
 
     def _calc_lobe_forces(self, context: Context, output) -> None:
-        """Δp·∂V/∂gap of each body-limited lobe point, along the axis at its foot."""
+        """Δp·∂V/∂x of the lobes on the obstacles' bodies (surface pressure and flanks)."""
         g = self.geometry
-        gap, body, hit, feet = self._feet(context)
+        held, sec = self._sections.Eval(context)
         gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
         forces = []
-        if gauge > 0.0 and len(hit):
+        if gauge > 0.0 and sec is not None and len(sec.load_body):
             x = context.get_discrete_state(self._index).get_value()
             q = self._panels.Eval(context)[: g.n_panels]
-            push = gauge * g.foot_push_m2(x, q, gap)[hit]
-            on = push > 0.0
+            coef = g.point_coefficients_m(x, q)[held][sec.load_point]
+            on = coef > 0.0
             if on.any():
-                forces = forces_on_bodies(self._body_index, body[hit][on], feet[on], push[on],
-                                          self._axis, self._poses.Eval(context))
+                forces = forces_on_bodies(self._body_index, sec.load_body[on],
+                                          sec.load_at_W[on],
+                                          (gauge * coef[on])[:, None] * sec.load_W[on],
+                                          self._poses.Eval(context))
         output.set_value(forces)
-
-    def flat_strips(self, context: Context, strips: int = 12, tolerance_m: float = 5e-3):
-        """Where the body-limited lobes' flat parts lie (a diagnostic, not part of the model).
-
-        For each held edge point whose lobe pushes a body at its foot (``body``, ``push_n``,
-        its flat part ``flat_m``), ``strips`` rays cast along the axis from the mount at
-        even steps over [0, f] out from the footprint edge: per strip, the obstacle's body
-        (−1 for none), where the ray meets it (world, m) and whether it lies there, within
-        the lobe's thickness t + ``tolerance_m``. The model puts the whole push on the body
-        at the foot; the strips say where the flat part lies.
-        """
-        g = self.geometry
-        gap, body, hit, _ = self._feet(context)
-        gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
-        x = context.get_discrete_state(self._index).get_value()
-        q = self._panels.Eval(context)[: g.n_panels]
-        push = gauge * g.foot_push_m2(x, q, gap)[hit] if gauge > 0.0 else np.zeros(len(hit))
-        idx = hit[push > 0.0]
-        t = g.sections(x, q, gap)[3][idx]
-        flat = np.maximum(lobe_contact_width_m(t, g.strap_length_m), 0.0)
-        normal = g.segment_normal_xy[g.sample_segment[idx]]
-        query = self._query.Eval(context)
-        strip_body, strip_point, strip_lies = [], [], []
-        for j in range(strips if len(idx) else 0):
-            xy = g.sample_xy_m[idx] + ((j + 0.5) / strips * flat)[:, None] * normal
-            starts = self._X_WM.multiply(np.column_stack([xy, np.zeros(len(idx))]).T).T
-            d, b = cast_rays(query, starts, self._axis, g.strap_length_m, self._entry_prims)
-            strip_body.append(b)
-            strip_point.append(starts + np.where(np.isfinite(d), d, 0.0)[:, None] * self._axis)
-            strip_lies.append((d <= t + tolerance_m) & (b >= 0))
-        shape = (strips, len(idx))
-        return {"body": body[idx], "push_n": push[push > 0.0], "flat_m": flat,
-                "strip_body": np.array(strip_body, dtype=int).reshape(shape),
-                "strip_point_W": np.array(strip_point).reshape(*shape, 3),
-                "strip_lies": np.array(strip_lies, dtype=bool).reshape(shape)}
-
-    def flat_cover(self, context: Context, strips: int = 12,
-                   tolerance_m: float = 5e-3) -> dict[str, np.ndarray]:
-        """:meth:`flat_strips` summed per pushing point: the shares of its flat part lying on
-        the pushed body (``same_body_share``) and on any obstacle (``any_obstacle_share``)."""
-        c = self.flat_strips(context, strips, tolerance_m)
-        lies = c["strip_lies"]  # (strips, points): a mean over the strips, empty for none
-        return {"body": c["body"], "push_n": c["push_n"], "flat_m": c["flat_m"],
-                "same_body_share": (lies & (c["strip_body"] == c["body"][None, :])).mean(axis=0),
-                "any_obstacle_share": lies.mean(axis=0)}
-
-    def pushes_where_the_flat_lies(self, context: Context, strips: int = 8,
-                                   tolerance_m: float = 5e-3) -> list:
-        """A sensitivity experiment, not the model (``tools/lobe_cover.py
-        --push-where-it-lies``): each pushing lobe's push split evenly over the strips of its
-        flat part (:meth:`flat_strips`), each strip pushing the obstacle it lies on where the
-        ray meets it and the strips past every outline pushing nothing. It is not the work
-        of the lobes' volume (which still grows with the foot's gap under the strips that
-        push nothing), so it says how far the answers move if the push lands where the flat
-        part lies, not what a sound lobe gives."""
-        c = self.flat_strips(context, strips, tolerance_m)
-        lies = c["strip_lies"]
-        if not lies.any():
-            return []
-        share = np.broadcast_to(c["push_n"][None, :] / strips, lies.shape)
-        return forces_on_bodies(self._body_index, c["strip_body"][lies],
-                                c["strip_point_W"][lies], share[lies], self._axis,
-                                self._poses.Eval(context))
 
     def held_now(self, context: Context, q_m: np.ndarray, held: np.ndarray) -> np.ndarray:
         """The edge sample points an obstacle holds back now (S, bool; see the class)."""
@@ -617,7 +575,7 @@ class SideWallSpill(LeafSystem):
         q = self._panels.Eval(context)[: self.geometry.n_panels]
         gauge = float(self._pressure.Eval(context)[0]) - self._p_amb
         held_now = self.held_now(context, q, self.geometry.held(x))
-        gap = self._gaps.Eval(context)[0]
-        x_next = self.geometry.step(x, q, held_now, gauge, self._period, gap)
+        section = self.GetOutputPort("section").Eval(context)
+        x_next = self.geometry.step(x, q, held_now, gauge, self._period, section)
         discrete_state.get_mutable_vector(self._index).SetFromVector(x_next)
         return EventStatus.Succeeded()

@@ -74,7 +74,8 @@ def add_bag_panels(plant, scene_graph, mount, scenario: Scenario) -> BagHandles:
                    MembraneProperties(face_tension_radius_m=bag.face_tension_radius_m,
                                       side_wall_spill=bag.spill == "side_walls",
                                       spill_edge_spacing_m=bag.spill_edge_spacing_m,
-                                      spill_hold_gate_m=bag.spill_hold_gate_m),
+                                      spill_hold_gate_m=bag.spill_hold_gate_m,
+                                      spill_section_points=bag.spill_section_points),
                    PanelContact(hydroelastic_modulus_pa=bag.panel_hydroelastic_modulus_pa,
                                 rigid=bag.panel_contact == "rigid"))
 
@@ -119,9 +120,10 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
         obstacles={gid: inspector.GetShape(gid) for gid in obstacles},
         body_of_geometry={gid: plant.GetBodyFromFrameId(inspector.GetFrameId(gid)).index()
                           for gid in obstacles},
-        gate_m=bag.membrane.spill_hold_gate_m))
+        gate_m=bag.membrane.spill_hold_gate_m,
+        section_points=bag.membrane.spill_section_points))
     panel_state = plant.get_state_output_port(bag.model_instance)
-    # Plant → spill: which edge the obstacles hold, and the gaps the lobes fill.
+    # Plant → spill: which edge the obstacles hold, and the sections of the lobes under them.
     builder.Connect(scene_graph.get_query_output_port(), spill.GetInputPort("geometry_query"))
     builder.Connect(panel_state, spill.GetInputPort("panel_state"))
     builder.Connect(gas.GetOutputPort("pressure_pa"), spill.GetInputPort("pressure_pa"))
@@ -137,9 +139,9 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
                     geometry.GetInputPort("contact_results"))
     for target in (geometry, load):
         builder.Connect(spill.GetOutputPort("state"), target.GetInputPort("spill_state"))
-        builder.Connect(spill.GetOutputPort("gap_m"), target.GetInputPort("spill_gap_m"))
-    builder.Connect(spill.GetOutputPort("foot_rate_mps"),
-                    geometry.GetInputPort("spill_foot_rate_mps"))
+        builder.Connect(spill.GetOutputPort("section"), target.GetInputPort("spill_section"))
+    builder.Connect(spill.GetOutputPort("section_rate_m2_per_s"),
+                    geometry.GetInputPort("spill_section_rate_m2_per_s"))
     for name in ("volume_m3", "dvdt_m3_per_s", "leak_area_m2"):
         builder.Connect(geometry.GetOutputPort(name), gas.GetInputPort(name))
     # Gas → load → plant: pressure, face tension and straps on the panels.
