@@ -164,6 +164,7 @@ def add_visualizer(builder: DiagramBuilder, plant, scene_graph, bag: BagHandles,
     lobes = builder.AddNamedSystem("lobe_view", LobeView(
         meshcat, bag.layout, bag.spill, airbag.X_WM, period_s))
     builder.Connect(airbag.spill.GetOutputPort("state"), lobes.GetInputPort("spill_state"))
+    builder.Connect(airbag.spill.GetOutputPort("section"), lobes.GetInputPort("spill_section"))
     builder.Connect(plant.get_state_output_port(bag.model_instance),
                     lobes.GetInputPort("panel_state"))
     # Look at the middle of the inflated bag from the front-left, slightly above.

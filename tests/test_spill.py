@@ -404,3 +404,47 @@ def test_an_edge_point_is_held_once_the_obstacle_comes_within_the_gate(gate_m):
     assert spill.held_now(context, np.full(n, d - 0.9 * gate_m), free).all()
     # Once held, a point is not tested again (it stays held: the state keeps it).
     assert not spill.held_now(context, np.full(n, d - 0.9 * gate_m), ~free).any()
+
+
+def test_a_lobe_past_the_plate_edge_rises_beyond_it_and_pushes_the_plate_flank():
+    """The plate moved sideways so that its +y edge stands 1 cm beyond the footprint's. Under
+    the plate every lobe lies on it at the gap d: the lobes push it along the axis with the
+    gauge pressure times their flat parts on it. The lobes off the +y edge run past its edge
+    (e = 1 cm) and rise to the depth their face edge allows, h: their rims stand beyond it
+    at L/2 − πh/4, or lodge against its edge with a rim 4/π·(L/2 − e) thick, and the lobe's
+    gas there pushes the plate's flank back across the axis by the step in thickness (the
+    closed forms of tests/test_lobe_section.py, with d and h from the plate's pose and the
+    panels)."""
+    y_c = -0.11  # plate centre, world y: its +y edge 1 cm beyond the footprint's (y = 0.08)
+    built, simulator = _plate_moved_to(y_c)
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
+    context = spill.GetMyContextFromRoot(simulator.get_context())
+    g = spill.geometry
+    x = context.get_discrete_state(0).get_value()
+    q = spill.GetInputPort("panel_state").Eval(context)[: g.n_panels]
+    gauge = spill.GetInputPort("pressure_pa").Eval(context)[0] - AMBIENT_PRESSURE_PA
+    assert gauge > 1e3
+    coef = g.point_coefficients_m(x, q)
+    m = g.n_samples
+    section = spill.GetOutputPort("section").Eval(context)
+    contact = section[2 * m:]
+    plate = built.plant.GetBodyByName("plate").index()
+    (push,) = [f for f in spill.GetOutputPort("lobe_forces").Eval(context)
+               if f.body_index == plate]
+    force = push.F_Bq_W.translational()
+    axis = spill._axis
+    assert force @ axis == pytest.approx(gauge * float(coef @ contact), rel=1e-9)
+    # The flanks: the +y lobes, d and h from the plate and the panels, e = 1 cm.
+    d = _plate_gap_m(built, spill, context)
+    h = g.depth_cap_m(q)
+    normal_W = spill._normals_W
+    on_edge = (normal_W[:, 1] > 0.5) & g.held(x) & (d < h)
+    assert on_edge.sum() > 10
+    half, e = 0.5 * g.strap_length_m, 0.01
+    f_d, f_h = half - 0.25 * math.pi * d, half - 0.25 * math.pi * h
+    rim = 4 / math.pi * (half - e)
+    step = np.where(e >= f_d, 0.0, np.where(e < f_h, h - d, rim - d))
+    assert (step[on_edge] > 0.0).any()
+    expected_y = -gauge * float(coef[on_edge] @ step[on_edge])
+    assert force[1] == pytest.approx(expected_y, rel=2e-3)
+    assert force[1] < 0.0 and abs(force[2]) < 1e-6 * abs(force[1])

@@ -29,17 +29,19 @@ open lobe is a pressurised volume until the fabric draws it shut, q → L, wheth
 obstacle still holds it); the calibrated form, the 3.44 L column, holds until the bag meets
 an obstacle.
 
-A held point's lobe lies in the gap from the mount to the obstacle in front of it (d, cast
-along the axis from the footprint edge): it is t = min(d, q*) thick, but holds no more than
-its face edge's stadium allows, g_k = min(g(t), g(q)), so it still shuts as the edge reaches
-its strap. A segment's lobe is V = l·φ·ḡ, ḡ the mean of g_k over its held points. Its
-pressure loads are those of the volume it encloses (virtual work), so the gas energy balance
-holds: Δp·l·ḡ on φ; where g(t) limits a point, Δp·∂V/∂d on the obstacle's body at the point's
-foot, along the axis (the lobe lying flat on the body pushes it there, with its flat part);
-where g(q) limits it, Δp·∂V/∂q on the edge panel's travel, which the edge panel's contact
-carries into the obstacle. dV/dt holds the feet's axial velocities as well as the panels'.
-The lobe's moving fabric is its side-wall strip, μ·l·L, swinging out over L/2. Assumptions
-and their reasons are in ``models/README.md`` (section "Airbag: side-wall spill").
+A held point's lobe follows what is above it (:mod:`oopdrake.bag.lobe_section`): along its
+section, out from the footprint edge, it is as thick as the gap to the obstacle there, or
+h = min(q, q*) where nothing is nearer, and its rim stands where its fabric runs out; its
+cross-section S (m²/m) is the stadium g(min(d, h)) under a uniform gap and g(h) when free. A
+segment's lobe is V = l·φ·ḡ, ḡ = r(q)·mean S over its held points, r(q) = g(q)/g(min(q, q*))
+drawing it shut as its edge panel nears its strap (r = 1 below q*). Its pressure loads are
+those of the volume it encloses (virtual work), so the gas energy balance holds: Δp·l·ḡ on φ;
+Δp·∂V/∂x on the obstacles' bodies, where the lobe lies on them (the surface pressure, into
+each surface, lateral where it is tilted) and where it rises past their outlines (the flanks,
+sideways); Δp·∂V/∂q on the edge panel's travel. dV/dt holds the sections' rates from the
+bodies' motion as well as the panels'. The lobe's moving fabric is its side-wall strip,
+μ·l·L, swinging out over L/2. Assumptions and their reasons are in ``models/README.md``
+(section "Airbag: side-wall spill").
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 The lobes are gas volume, not bodies, so the scene graph does not draw them. Each is shown as a
 box on the mount beyond its footprint edge: as thick as its edge panel's depth q, as long as
-its edge, and as wide as its cross-section over q (φ·g(q)/q), so its volume is the lobe's.
+its edge, and as wide as its cross-section over q (φ·ḡ/q, ḡ its mean section), so its volume is
+the lobe's.
 """
 
 from __future__ import annotations
@@ -28,13 +29,14 @@ def segment_edges(layout: BagLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def lobe_boxes(edges: tuple[np.ndarray, np.ndarray, np.ndarray], spill: SpillGeometry,
-               state: np.ndarray, q_m: np.ndarray
+               state: np.ndarray, q_m: np.ndarray, section: np.ndarray | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each lobe's box in the module frame, from :func:`segment_edges`: centre (n, 3) m, size
     (n, 3) m as (outward width, edge length, depth), outward normal (n, 2); shut lobes have
-    zero width."""
+    zero width. ``section``: the spill's section output (every lobe its edge's stadium
+    without it)."""
     edge_mid, edge, normal = edges
-    width = spill.mean_width_m(state, q_m)
+    width = spill.mean_width_m(state, q_m, section)
     depth = np.maximum(q_m[spill.panel], 0.0)
     centre = np.column_stack([edge_mid + 0.5 * width[:, None] * normal, 0.5 * depth])
     return centre, np.column_stack([width, edge, depth]), normal
@@ -43,7 +45,8 @@ def lobe_boxes(edges: tuple[np.ndarray, np.ndarray, np.ndarray], spill: SpillGeo
 class LobeView(LeafSystem):
     """Publishes the lobes' boxes to Meshcat every ``period_s`` (recorded when recording).
 
-    Inputs: ``panel_state`` (2n), ``spill_state``. ``X_WM``: the module frame in the world.
+    Inputs: ``panel_state`` (2n), ``spill_state``, ``spill_section`` (the lobes' sections).
+    ``X_WM``: the module frame in the world.
     """
 
     def __init__(self, meshcat: Meshcat, layout: BagLayout, spill: SpillGeometry,
@@ -56,6 +59,7 @@ class LobeView(LeafSystem):
         self._X_WM = X_WM
         self._panels = self.DeclareVectorInputPort("panel_state", 2 * layout.n_panels)
         self._lobes = self.DeclareVectorInputPort("spill_state", spill.state_size)
+        self._section = self.DeclareVectorInputPort("spill_section", 3 * spill.n_samples)
         for k in range(spill.n):
             # The pose goes on the node, the size on its child (a node's pose would reset the
             # scale of its own object).
@@ -66,8 +70,9 @@ class LobeView(LeafSystem):
 
     def _publish(self, context: Context) -> EventStatus:
         q = self._panels.Eval(context)[: self._n_panels]
+        section = self._section.Eval(context) if self._section.HasValue(context) else None
         centres, sizes, normals = lobe_boxes(self._edges, self._spill,
-                                             self._lobes.Eval(context), q)
+                                             self._lobes.Eval(context), q, section)
         t = context.get_time()
         for k, (centre, size, (nx, ny)) in enumerate(zip(centres, sizes, normals, strict=True)):
             path = f"{PREFIX}/{k}"
