@@ -6,7 +6,8 @@
 Runs each TWG scenario with the default panel grid at time steps 2e-4, 1e-4, 5e-5 (the
 default) and 2.5e-5 s, at the default step with 3 × 4, 6 × 8, 10 × 13 (the default),
 12 × 16, 14 × 18 and 20 × 26 panels, with the spill's edge points 4, 2 (the default) and 1 mm
-apart, with the spill's hold gate at 20, 10 (the default), 5 and 2.5 mm, and with the
+apart, with the spill's hold gate at 20, 10 (the default), 5 and 2.5 mm, with the lobes'
+sections at 2, 4 (the default) and 8 Gauss points per smooth piece, and with the
 occupant's flesh meshes at 2, 1 (the default), 1/2 and 1/4 times their SDF's resolution
 hints (each axis with the others at their defaults). Prints (and writes as Markdown) the
 relative change of every reported metric against the finest of each axis, and for metrics
@@ -44,6 +45,10 @@ DEFAULT_GRID = (10, 13)
 #: which it tests whether an obstacle holds the edge, m (finest last).
 EDGE_SPACINGS = (4e-3, 2e-3, 1e-3)
 DEFAULT_EDGE_SPACING = 2e-3
+#: The side-wall lobes' sections: Gauss points per smooth piece
+#: (``airbag.spill_section_points``; finest last).
+SECTION_POINTS = (2, 4, 8)
+DEFAULT_SECTION_POINTS = 4
 #: The occupant's flesh meshes: scale on the hydroelastic resolution hints of its SDF
 #: (``occupant.mesh_resolution_scale``; finest last).
 MESH_SCALES = (2.0, 1.0, 0.5, 0.25)
@@ -158,6 +163,9 @@ AXES = (
          f"edge to hold it; finest {1e3 * HOLD_GATES[-1]:g} mm)", HOLD_GATES,
          DEFAULT_HOLD_GATE, lambda v: [f"airbag.spill_hold_gate_m={v}"],
          lambda v: f"{1e3 * v:g} mm"),
+    Axis("section", "Side-wall lobe sections (Gauss points per smooth piece; finest "
+         f"{SECTION_POINTS[-1]})", SECTION_POINTS, DEFAULT_SECTION_POINTS,
+         lambda v: [f"airbag.spill_section_points={v}"], lambda v: f"{v}"),
     Axis("mesh", "Occupant flesh meshes (scale on the SDF's hydroelastic resolution hints, "
          f"finest × {MESH_SCALES[-1]:g})", MESH_SCALES, DEFAULT_MESH_SCALE,
          lambda v: [f"occupant.mesh_resolution_scale={v}"], lambda v: f"× {v:g}"),

@@ -265,7 +265,7 @@ HUMAN_50M = DummyTable(
         ThoraxChannel("rib1", 0.30, 0.50),
     ),
     rib_stiffness_n_per_m=5.5e3,
-    rib_damping_ns_per_m=140.0,
+    rib_damping_ns_per_m=100.0,
     rib_max_deflection_m=0.110,
     rib_flesh_modulus_pa=8.0e5,
     neck_flexion_nm_per_rad=40.0,
