@@ -161,9 +161,9 @@ def test_sid2s_bag_loads_her_ribs_not_her_arm(twg_runs):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known disagreement since the side-wall spill (issue 16): her nominal ribs deflect 21.3 mm "
-    "at 3.1 m/s, under the cadavers' 3.7 m/s (5.8 m/s as a column): the lobes open along the "
-    "edge her torso holds, 1.75 L. README 'Known limitations', docs/fidelity.md"))
+    "known disagreement since the side-wall spill (issue 16): her nominal ribs deflect 21.1 mm "
+    "at 3.0 m/s, under the cadavers' 3.7 m/s (5.8 m/s as a column): the lobes open along the "
+    "edge her torso holds, 1.76 L. README 'Known limitations', docs/fidelity.md"))
 def test_sid2s_ribs_deflect_at_the_rate_of_a_struck_cadaver_thorax(twg_runs):
     """A thorax struck directly by a deploying torso bag deflects at 3.7-12.7 m/s (Hallman et
     al. 2010, stationary post-mortem subjects); the study's SID-IIs runs, 3.8-7.2 m/s."""
