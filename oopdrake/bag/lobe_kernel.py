@@ -360,7 +360,6 @@ def sections_kernel(p0, n, a, h_all, big_l, strip, kinds, prm, rot, pos, body, r
             lo[j], hi[j] = shadow(kinds[j], prm[j], p0g[j], ng[j], ag[j])
             live[j] = lo[j] < hi[j] and hi[j] > 0.0 and lo[j] < half
         # The marks between which τ is smooth (but for crossovers).
-        m = 0
         marks[0], tags[0] = 0.0, -1
         marks[1], tags[1] = half, -1
         m = 2
@@ -424,7 +423,6 @@ def sections_kernel(p0, n, a, h_all, big_l, strip, kinds, prm, rot, pos, body, r
         # The rim: the first s where s + π/4·τ(s) reaches L/2.
         f = half
         lodged = -1
-        found = False
         for i in range(m - 1):
             left, right = marks[i], marks[i + 1]
             if right - left <= 1e-12:
@@ -435,7 +433,6 @@ def sections_kernel(p0, n, a, h_all, big_l, strip, kinds, prm, rot, pos, body, r
             if fa >= -1e-12:
                 f = left
                 lodged = tags[i] if left > 0.0 else -1
-                found = True
                 break
             fb = sb + 0.25 * math.pi * _tau_owned(owners[i], sb, p0g, ng, ag, kinds, prm, h) - half
             if fb >= -1e-12 or sb >= half - 2.0 * NUDGE_M:
@@ -457,10 +454,7 @@ def sections_kernel(p0, n, a, h_all, big_l, strip, kinds, prm, rot, pos, body, r
                             f0 *= 0.5
                         x1, f1, side_ = c, fc, 1
                 f = x0 if abs(f0) < abs(f1) else x1
-                found = True
                 break
-        if not found:
-            f = half
         rim = (4.0 / math.pi) * (half - f)
         # ∫₀^f τ ds and the surface pressure.
         total, dsdh, contact = 0.0, 0.0, 0.0

@@ -121,4 +121,3 @@ def ellipsoid_hits(p: np.ndarray, d: np.ndarray, length_m: np.ndarray,
                    semi_axes_m: np.ndarray, tol_m: float) -> np.ndarray:
     """Segments [p, p + length·d] meeting the ellipsoid of semi-axes ``semi_axes + tol``."""
     return ellipsoid_entry(p, d, semi_axes_m, tol_m) <= np.asarray(length_m, float)
-

@@ -242,18 +242,21 @@ class SpillGeometry:
     def _dg(self, q_m: np.ndarray) -> np.ndarray:
         return lobe_contact_width_m(q_m[self.panel], self.strap_length_m)
 
+    @property
+    def q_star_m(self) -> float:
+        """q* = 2L/π, m: the deepest a lobe of L of fabric gets (its flat part has run out)."""
+        return 2.0 * self.strap_length_m / math.pi
+
     def depth_cap_m(self, q_m: np.ndarray) -> np.ndarray:
         """h = min(q, q*) of each edge point's lobe (S), m: the depth its face edge allows."""
-        q_star = 2.0 * self.strap_length_m / math.pi
-        return np.clip(q_m[self.panel[self.sample_segment]], 0.0, q_star)
+        return np.clip(q_m[self.panel[self.sample_segment]], 0.0, self.q_star_m)
 
     def _shut(self, q_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per segment r(q) = g(q)/g(min(q, q*)) and dr/dq (1/m): past q* the edge panel
         draws its lobe shut, g falling to 0 at q = L, whatever the obstacles."""
-        q_star = 2.0 * self.strap_length_m / math.pi
         q = q_m[self.panel]
-        g_star = lobe_area_m2_per_m(np.array([q_star]), self.strap_length_m)[0]
-        past = q > q_star
+        g_star = lobe_area_m2_per_m(np.array([self.q_star_m]), self.strap_length_m)[0]
+        past = q > self.q_star_m
         r = np.where(past, self._g(q_m) / g_star, 1.0)
         return r, np.where(past, self._dg(q_m) / g_star, 0.0)
 
@@ -279,10 +282,19 @@ class SpillGeometry:
         seg = self.sample_segment
         return (self.edge_m * phi * r)[seg] * self.weights(state)
 
-    def _unpack(self, section: np.ndarray | None, q_m: np.ndarray):
-        s = self.free_section(q_m) if section is None else np.asarray(section)
+    def _unpack(self, section: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """S, ∂S/∂h and the flat part on bodies of each edge point, from a section vector."""
         m = self.n_samples
-        return s[:m], s[m:2 * m], s[2 * m:3 * m]
+        return section[:m], section[m:2 * m], section[2 * m:3 * m]
+
+    def _held_mean(self, state: np.ndarray, per_point: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Per segment the mean of ``per_point`` over its held edge points, and whether any
+        is held."""
+        w = self.weights(state)
+        seg = self.sample_segment
+        return (np.bincount(seg, weights=w * per_point, minlength=self.n),
+                np.bincount(seg, weights=w, minlength=self.n) > 0.0)
 
     def mean_section_m2(self, state: np.ndarray, q_m: np.ndarray,
                         section: np.ndarray | None = None) -> np.ndarray:
@@ -290,13 +302,9 @@ class SpillGeometry:
         (a shut lobe's), and everywhere without ``section``."""
         if section is None:
             return self._g(q_m)
-        big_s, _, _ = self._unpack(section, q_m)
         r, _ = self._shut(q_m)
-        held = self.held(state)
-        n_held = np.bincount(self.sample_segment, weights=held.astype(float), minlength=self.n)
-        mean = np.bincount(self.sample_segment, weights=self.weights(state) * big_s,
-                           minlength=self.n)
-        return np.where(n_held > 0, r * mean, self._g(q_m))
+        mean, held_any = self._held_mean(state, self._unpack(section)[0])
+        return np.where(held_any, r * mean, self._g(q_m))
 
     def volume_m3(self, state: np.ndarray, q_m: np.ndarray,
                   section: np.ndarray | None = None) -> float:
@@ -318,8 +326,7 @@ class SpillGeometry:
         (none without ``section``)."""
         if section is None:
             return 0.0
-        _, _, contact = self._unpack(section, q_m)
-        return float(self.point_coefficients_m(state, q_m) @ contact)
+        return float(self.point_coefficients_m(state, q_m) @ self._unpack(section)[2])
 
     def _panel_rate_m2(self, state: np.ndarray, q_m: np.ndarray,
                        section: np.ndarray | None) -> np.ndarray:
@@ -327,15 +334,12 @@ class SpillGeometry:
         phi, _ = self.split(state)
         if section is None:
             return self.edge_m * phi * self._dg(q_m)
-        big_s, dsdh, _ = self._unpack(section, q_m)
+        big_s, dsdh, _ = self._unpack(section)
         r, dr = self._shut(q_m)
-        q_star = 2.0 * self.strap_length_m / math.pi
         seg = self.sample_segment
-        below = (q_m[self.panel] < q_star)[seg]
-        w = self.weights(state)
-        per_point = w * (dr[seg] * big_s + r[seg] * np.where(below, dsdh, 0.0))
-        held_any = np.bincount(seg, weights=w, minlength=self.n) > 0.0
-        mean = np.bincount(seg, weights=per_point, minlength=self.n)
+        below = (q_m[self.panel] < self.q_star_m)[seg]
+        mean, held_any = self._held_mean(
+            state, dr[seg] * big_s + r[seg] * np.where(below, dsdh, 0.0))
         return self.edge_m * phi * np.where(held_any, mean, self._dg(q_m))
 
     def volume_gradient_m2(self, state: np.ndarray, q_m: np.ndarray,
