@@ -18,10 +18,19 @@ import numpy as np
 from numba import njit
 
 BOX, CAPSULE, ELLIPSOID = 0, 1, 2
+#: Owners of a piece of the section that no obstacle sets: the lobe's cap (τ = h) and a ray
+#: starting inside an obstacle (τ = 0).
 CAP, INSIDE = -2, -3
+#: How far inside / outside a mark the thickness is read, m (numerical choice: far below any
+#: body's size, far above round-off at 0.3 m).
 NUDGE_M = 1e-7
+#: Bisection steps locating a crossover of two bodies' depths (2⁻³⁰ of the piece).
 CROSS_ITERATIONS = 30
+#: Most false-position (Illinois) steps for a rim standing inside a piece.
 RIM_ITERATIONS = 60
+#: Smallest |N·a| of a surface-pressure point (against a division by zero only: the cosine
+#: map gives a grazing point a weight that vanishes as fast; a floor of 1e-3 put a 1.4e-4
+#: error into the virtual work).
 MIN_COSINE = 1e-9
 _INF = np.inf
 
