@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from oopdrake.doe.lenth import lenth
 from oopdrake.gas.model import AMBIENT_PRESSURE_PA
 from oopdrake.occupant.dummies.regions import REGIONS
 
@@ -49,6 +50,34 @@ def main_effects(table: pd.DataFrame, response: str) -> dict[str, float]:
     for f in FACTORS:
         high = table[f] == table[f].max()
         out[f] = float(table.loc[high, response].mean() - table.loc[~high, response].mean())
+    return out
+
+
+def all_effects(table: pd.DataFrame, response: str) -> dict[str, float]:
+    """The seven effects of a 2³ table (A, B, C and their interactions), each the mean where
+    its coded contrast is +1 minus the mean where it is −1."""
+    coded = {f: (table[f] == table[f].max()).map({True: 1, False: -1}) for f in FACTORS}
+    out = {}
+    for term in ("A", "B", "C", "AB", "AC", "BC", "ABC"):
+        contrast = pd.Series(1, index=table.index)
+        for f in term:
+            contrast = contrast * coded[f]
+        out[term] = float(table.loc[contrast > 0, response].mean()
+                          - table.loc[contrast < 0, response].mean())
+    return out
+
+
+def pair_effects(table: pd.DataFrame, response: str, factor: str = "B") -> list[float]:
+    """The effect of ``factor`` within each pair of runs that share the other two factors'
+    levels, ordered by those levels (low, low), (high, low), (low, high), (high, high)."""
+    others = [f for f in FACTORS if f != factor]
+    out = []
+    for second in (False, True):
+        for first in (False, True):
+            rows = table[((table[others[0]] == table[others[0]].max()) == first)
+                         & ((table[others[1]] == table[others[1]].max()) == second)]
+            high = rows[factor] == rows[factor].max()
+            out.append(float(rows.loc[high, response].mean() - rows.loc[~high, response].mean()))
     return out
 
 
@@ -99,6 +128,23 @@ def sid2s_section(runs: pd.DataFrame, study: pd.DataFrame) -> list[str]:
         lines.append(f"| {mine} | {cells} | {''.join('✓' if x else '✗' for x in same)} "
                      "(A B C) |")
     lines += ["", f"Signs agree in {agree} of {total} factor-response pairs."]
+    lines += ["", "The effect of B (50 − 14 cm straps) within each pair of runs that share A "
+              "and C, and how far the study's own main effect of B stands out of its table: "
+              "Lenth's t = effect / PSE over the seven effects of the saturated 2³ (the study "
+              "has one replicate; with d = 7/3 degrees of freedom |t| must pass "
+              f"{lenth([1.0] * 7).t_crit:.2f} for α = 0.05):", "",
+              "| response | (1)→b ours / study | a→ab | c→bc | ac→abc | B's Lenth t, study |",
+              "|---|---|---|---|---|---|"]
+    for theirs, mine in SID2S_RESPONSES.items():
+        if mine not in ours.columns:
+            continue
+        p_o = pair_effects(ours.reset_index(), mine)
+        p_s = pair_effects(study_coded.reset_index(), theirs)
+        e_s = all_effects(study_coded.reset_index(), theirs)
+        pse = lenth(list(e_s.values())).pse
+        t_b = e_s["B"] / pse if pse else float("nan")
+        cells = " | ".join(f"{_fmt(o, 2)} / {_fmt(t, 2)}" for o, t in zip(p_o, p_s, strict=True))
+        lines.append(f"| {mine} | {cells} | {_fmt(t_b, 2)} |")
     return lines
 
 
