@@ -433,6 +433,8 @@ class SideWallSpill(LeafSystem):
                             int(body_of_geometry[gid]))
                            for gid, test, params, radius in self._primitives]
         self._points = section_points
+        #: (inputs, result) of the last sections computed (:meth:`_calc_sections`).
+        self._last_sections: tuple[bytes, tuple] | None = None
         self._body_index = {int(b): b for b in body_of_geometry.values()}
         self._starts_W = X_WM.multiply(np.column_stack(
             [geometry.sample_xy_m, np.zeros(geometry.n_samples)]).T).T
@@ -475,23 +477,37 @@ class SideWallSpill(LeafSystem):
 
     def _calc_sections(self, context: Context, value) -> None:
         """(the held edge points' indices, their lobe sections: :func:`lobe_section.sections`
-        on the obstacles at their poses now; None where none is held)."""
+        on the obstacles at their poses now; None where none is held).
+
+        The sections are a function of the held points, their depth caps and the obstacles'
+        poses alone, and the same values come twice a step (the plant's sampled-output
+        update runs before the others, so the loggers at a step's end and the updates at the
+        next step's start see one plant state under different cache tickets): the last
+        result is kept with those values and returned while they are bit-for-bit the same.
+        """
         g = self.geometry
         x = context.get_discrete_state(self._index).get_value()
         held = np.flatnonzero(g.held(x))
         if len(held) == 0:
             value.set_value((held, None))
             return
-        q = self._panels.Eval(context)[: g.n_panels]
+        caps = g.depth_cap_m(self._panels.Eval(context)[: g.n_panels])[held]
         query = self._query.Eval(context)
-        obstacles = []
-        for gid, kind, params, radius, body in self._obstacles:
-            X = query.GetPoseInWorld(gid)
-            obstacles.append(Obstacle(kind, params, X.rotation().matrix(), X.translation(),
-                                      body, radius))
-        value.set_value((held, sections(self._starts_W[held], self._normals_W[held],
-                                        self._axis, g.depth_cap_m(q)[held], g.strap_length_m,
-                                        obstacles, self._points, self._strips[held])))
+        poses = [query.GetPoseInWorld(gid) for gid, *_ in self._obstacles]
+        key = np.concatenate([held.astype(float), caps]
+                             + [X.GetAsMatrix34().ravel() for X in poses]).tobytes()
+        if self._last_sections is not None and self._last_sections[0] == key:
+            value.set_value(self._last_sections[1])
+            return
+        obstacles = [Obstacle(kind, params, X.rotation().matrix(), X.translation(), body,
+                              radius)
+                     for X, (_, kind, params, radius, body)
+                     in zip(poses, self._obstacles, strict=True)]
+        result = (held, sections(self._starts_W[held], self._normals_W[held], self._axis,
+                                 caps, g.strap_length_m, obstacles, self._points,
+                                 self._strips[held]))
+        self._last_sections = (key, result)
+        value.set_value(result)
 
     def _calc_section(self, context: Context, output) -> None:
         """Per edge point S, ∂S/∂h and the flat part on bodies (the free lobe's where not
