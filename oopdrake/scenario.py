@@ -151,6 +151,11 @@ class AirbagConfig:
     # Gauss points per smooth piece of a lobe's section (its own resolution: the lobe follows
     # the obstacles above it; oopdrake.bag.lobe_section).
     spill_section_points: int = ranged(SECTION_POINTS, 1, 32)
+    # Height of the bag's side walls, the fabric a blocked face spreads into lobes, m; 0 = the
+    # strap length (the study's reading: the strap length is the bag's depth, so its walls are
+    # as high). A wall higher than the straps is a bag whose tethers are shorter than its
+    # side panels (docs/fidelity.md, her upper rib); never below the strap length.
+    side_wall_height_m: float = ranged(0.0, 0.0, 2.0)
 
 
 @dataclass
@@ -371,6 +376,11 @@ def validate(scenario: Scenario, where: str) -> None:
             raise UserError(f"{where}: {name} = {value!r}; allowed: {shown}")
     if scenario.airbag.initial_depth_m >= scenario.airbag.strap_length_m:
         raise UserError(f"{where}: airbag.initial_depth_m must be < airbag.strap_length_m")
+    wall = scenario.airbag.side_wall_height_m
+    if 0.0 < wall < scenario.airbag.strap_length_m:
+        raise UserError(f"{where}: airbag.side_wall_height_m = {wall} must be 0 (the strap "
+                        f"length) or at least airbag.strap_length_m = "
+                        f"{scenario.airbag.strap_length_m}")
     for label, pose in (("airbag.module_pose", scenario.airbag.module_pose),
                         ("occupant.pose", scenario.occupant.pose)):
         if len(pose.xyz_m) != 3 or len(pose.rpy_deg) != 3:

@@ -11,6 +11,7 @@ import pytest
 from oopdrake.bag.layout import BagLayout
 from oopdrake.bag.membrane import BagGeometry
 from oopdrake.bag.spill import SpillGeometry, lobe_area_m2_per_m, lobe_contact_width_m
+from oopdrake.errors import UserError
 from oopdrake.gas.model import AMBIENT_PRESSURE_PA
 from oopdrake.scenario import load_scenario
 
@@ -448,3 +449,29 @@ def test_a_lobe_past_the_plate_edge_rises_beyond_it_and_pushes_the_plate_flank()
     expected_y = -gauge * float(coef[on_edge] @ step[on_edge])
     assert force[1] == pytest.approx(expected_y, rel=2e-3)
     assert force[1] < 0.0 and abs(force[2]) < 1e-6 * abs(force[1])
+
+
+def test_side_walls_higher_than_the_straps_keep_their_fabric_at_the_strap():
+    """With walls one strap high (the default) a lobe is drawn shut as its edge reaches the
+    strap (g(L) = 0, ∂V/∂q < 0 past q* = 2L/π); with walls W higher than the straps the edge
+    at its strap still has W − q of slack: the stadium g = q·W/2 − πq²/8, ∂V/∂q = l·(W/2 −
+    πq/4) > 0, and W/L times the moving fabric."""
+    strap, wall = 0.14, 0.50
+    layout = BagLayout(rows=3, cols=4, strap_length_m=strap)
+    one_high = SpillGeometry.of(layout, 0.25)
+    tall = SpillGeometry.of(layout, 0.25, side_wall_m=wall)
+    assert one_high.wall_m == strap and tall.wall_m == wall
+    assert tall.q_star_m == pytest.approx(2.0 * wall / math.pi)
+    state = np.concatenate([np.ones(one_high.n), np.zeros(one_high.n)])  # every lobe open
+    edge = one_high.edge_m.sum()
+    at_strap = np.full(layout.n_panels, strap)
+    assert one_high.volume_m3(state, at_strap) == pytest.approx(0.0, abs=1e-15)
+    assert tall.volume_m3(state, at_strap) == pytest.approx(
+        edge * (strap * wall / 2.0 - math.pi * strap ** 2 / 8.0), rel=1e-12)
+    q = np.full(layout.n_panels, 0.12)  # past q* of the one-high wall (89 mm), below the strap
+    assert one_high.volume_gradient_m2(state, q).sum() < 0.0
+    assert tall.volume_gradient_m2(state, q).sum() == pytest.approx(
+        edge * (wall / 2.0 - math.pi * 0.12 / 4.0), rel=1e-12)
+    assert np.allclose(tall.mass_kg, one_high.mass_kg * wall / strap, rtol=1e-12)
+    with pytest.raises(UserError, match="side wall height"):
+        SpillGeometry.of(layout, 0.25, side_wall_m=0.10)

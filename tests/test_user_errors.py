@@ -69,6 +69,8 @@ CASES = [
      ["airbag.strap_length_m"]),
     ("C out of range", ["run", FREE, "--set", "airbag.fabric_permeability=1.5"],
      ["airbag.fabric_permeability"]),
+    ("side walls below the straps", ["run", FREE, "--set", "airbag.side_wall_height_m=0.1"],
+     ["airbag.side_wall_height_m", "airbag.strap_length_m"]),
     ("duration", ["run", FREE, "--set", "duration_s=-1"], ["duration_s"]),
     ("time step", ["run", FREE, "--set", "plant.time_step=0.01"], ["plant.time_step"]),
     ("unknown dummy", ["run", "{bad_dummy.yaml}"], ["hiii_10yo", "known"]),

@@ -89,6 +89,9 @@ class MembraneProperties:
     #: Gauss points per smooth piece of a lobe's section
     #: (``oopdrake.bag.lobe_section.SECTION_POINTS``).
     spill_section_points: int = SECTION_POINTS
+    #: Height of the side walls, m, the fabric a lobe spreads (``SpillGeometry.side_wall_m``);
+    #: None: the strap length.
+    side_wall_m: float | None = None
 
     def __post_init__(self) -> None:
         """Physical sanity of a directly built membrane (the scenario's ranges are checked on
@@ -254,7 +257,8 @@ def add_bag(
                                                                   GeometrySet(mount_ids)))
     spill = SpillGeometry.of(layout, membrane.areal_density_kg_per_m2,
                              enabled=membrane.side_wall_spill,
-                             edge_spacing_m=membrane.spill_edge_spacing_m)
+                             edge_spacing_m=membrane.spill_edge_spacing_m,
+                             side_wall_m=membrane.side_wall_m)
     return BagHandles(layout, membrane, instance, module, joints, m, ids, spill)
 
 

@@ -1,12 +1,14 @@
 """Side-wall spill: a blocked bag spreads sideways, between its mount and the obstacle.
 
-The panel column (``oopdrake.bag.layout``) has side walls of fabric one strap length L high
-between the module's footprint edge and the face edge. Where the face edge is held at a depth
-q < L by an obstacle, L − q of that wall is slack, and the gas pushes it out sideways into a
-lobe lying flat on the mount behind and on the obstacle in front, closed by a round rim: a
-"stadium" q thick, its flat part f wide and its rim a half circle of diameter q. The fabric
-fixes the open lobe: 2·f + π·q/2 = L (out along the obstacle, round the rim, back along the
-mount), so per unit length of footprint edge an open lobe holds
+The panel column (``oopdrake.bag.layout``) has side walls of fabric L high between the
+module's footprint edge and the face edge: one strap length (the study's reading of the strap
+length as the bag's depth), or higher than the straps where ``airbag.side_wall_height_m`` sets
+them apart (a bag whose tethers are shorter than its side panels). Where the face edge is held
+at a depth q < L by an obstacle, L − q of that wall is slack, and the gas pushes it out
+sideways into a lobe lying flat on the mount behind and on the obstacle in front, closed by a
+round rim: a "stadium" q thick, its flat part f wide and its rim a half circle of diameter q.
+The fabric fixes the open lobe: 2·f + π·q/2 = L (out along the obstacle, round the rim, back
+along the mount), so per unit length of footprint edge an open lobe holds
 
     g(q) = q·L/2 − π·q²/8          (q ≤ q* = 2L/π, where the flat part has run out),
 
@@ -99,9 +101,10 @@ def obstacle_primitive(shape) -> tuple | None:
     return None
 
 
-def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
-    """Cross-section g(q) of an open lobe per unit edge length, m² / m (see module docstring)."""
-    big_l = strap_length_m
+def lobe_area_m2_per_m(q_m: np.ndarray, wall_m: float) -> np.ndarray:
+    """Cross-section g(q) of an open lobe per unit edge length, m² / m, of side walls
+    ``wall_m`` high (see module docstring)."""
+    big_l = wall_m
     q_star = 2.0 * big_l / math.pi
     q = np.clip(np.asarray(q_m, dtype=float), 0.0, big_l)
     stadium = 0.5 * q * big_l - math.pi * q * q / 8.0
@@ -110,9 +113,9 @@ def lobe_area_m2_per_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
     return np.where(q <= q_star, stadium, past)
 
 
-def lobe_contact_width_m(q_m: np.ndarray, strap_length_m: float) -> np.ndarray:
+def lobe_contact_width_m(q_m: np.ndarray, wall_m: float) -> np.ndarray:
     """g'(q), m: the flat part of an open lobe below q* (its contact), negative past q*."""
-    big_l = strap_length_m
+    big_l = wall_m
     q_star = 2.0 * big_l / math.pi
     q_raw = np.asarray(q_m, dtype=float)
     q = np.clip(q_raw, 0.0, big_l)
@@ -170,7 +173,7 @@ class SpillGeometry:
     edge_m: np.ndarray
     #: Moving fabric mass of each lobe, kg (its side-wall strip, areal density · l · L).
     mass_kg: np.ndarray
-    #: Strap length L = the side walls' height, m.
+    #: Strap length, m: the deepest the face's panels go.
     strap_length_m: float
     #: Number of panels of the layout (the length of a per-panel vector).
     n_panels: int
@@ -183,14 +186,31 @@ class SpillGeometry:
     segment_normal_xy: np.ndarray
     #: Whether lobes may open at all (False keeps the plain column).
     enabled: bool = True
+    #: Height L of the side walls, the fabric a lobe has, m; None: the strap length (the
+    #: study's reading, docs/study.md §4: the strap length is the bag's depth, so a longer
+    #: strap is also a higher wall). Never below the strap length.
+    side_wall_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.side_wall_m is not None and not self.side_wall_m >= self.strap_length_m:
+            raise UserError(f"airbag side wall height {self.side_wall_m} m must be at least "
+                            f"the strap length {self.strap_length_m} m (or 0: the strap "
+                            "length)")
+
+    @property
+    def wall_m(self) -> float:
+        """L, the side walls' height, m (the strap length unless set apart)."""
+        return self.strap_length_m if self.side_wall_m is None else self.side_wall_m
 
     @classmethod
     def of(cls, layout: BagLayout, areal_density_kg_per_m2: float, enabled: bool = True,
-           edge_spacing_m: float = EDGE_SAMPLE_SPACING_M) -> SpillGeometry:
+           edge_spacing_m: float = EDGE_SAMPLE_SPACING_M,
+           side_wall_m: float | None = None) -> SpillGeometry:
         """The segments of a layout's footprint boundary, with edge points at most
-        ``edge_spacing_m`` apart."""
+        ``edge_spacing_m`` apart; ``side_wall_m``: the walls' height (None: the strap length)."""
         panel, edge, normal = layout.boundary_segments()
-        mass = areal_density_kg_per_m2 * edge * layout.strap_length_m
+        wall = layout.strap_length_m if side_wall_m is None else side_wall_m
+        mass = areal_density_kg_per_m2 * edge * wall
         half = 0.5 * np.array([layout.panel_width_m, layout.panel_height_m])
         mid = layout.panel_centres_m()[panel] + normal * half
         tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
@@ -201,7 +221,7 @@ class SpillGeometry:
             xy.append(mid[k] + s[:, None] * tangent[k])
             seg.append(np.full(m, k))
         return cls(panel, edge, mass, layout.strap_length_m, layout.n_panels,
-                   np.concatenate(xy), np.concatenate(seg), normal, enabled)
+                   np.concatenate(xy), np.concatenate(seg), normal, enabled, side_wall_m)
 
     def sample_share(self, inside: np.ndarray) -> np.ndarray:
         """Share of each segment's sample points flagged in ``inside`` (S), –."""
@@ -237,15 +257,15 @@ class SpillGeometry:
         return state[3 * self.n:] > 0.5
 
     def _g(self, q_m: np.ndarray) -> np.ndarray:
-        return lobe_area_m2_per_m(q_m[self.panel], self.strap_length_m)
+        return lobe_area_m2_per_m(q_m[self.panel], self.wall_m)
 
     def _dg(self, q_m: np.ndarray) -> np.ndarray:
-        return lobe_contact_width_m(q_m[self.panel], self.strap_length_m)
+        return lobe_contact_width_m(q_m[self.panel], self.wall_m)
 
     @property
     def q_star_m(self) -> float:
         """q* = 2L/π, m: the deepest a lobe of L of fabric gets (its flat part has run out)."""
-        return 2.0 * self.strap_length_m / math.pi
+        return 2.0 * self.wall_m / math.pi
 
     def depth_cap_m(self, q_m: np.ndarray) -> np.ndarray:
         """h = min(q, q*) of each edge point's lobe (S), m: the depth its face edge allows."""
@@ -255,7 +275,7 @@ class SpillGeometry:
         """Per segment r(q) = g(q)/g(min(q, q*)) and dr/dq (1/m): past q* the edge panel
         draws its lobe shut, g falling to 0 at q = L, whatever the obstacles."""
         q = q_m[self.panel]
-        g_star = lobe_area_m2_per_m(np.array([self.q_star_m]), self.strap_length_m)[0]
+        g_star = lobe_area_m2_per_m(np.array([self.q_star_m]), self.wall_m)[0]
         past = q > self.q_star_m
         r = np.where(past, self._g(q_m) / g_star, 1.0)
         return r, np.where(past, self._dg(q_m) / g_star, 0.0)
@@ -264,8 +284,8 @@ class SpillGeometry:
         """The section input of a spill with no obstacle in front of any edge point
         (``section`` layout: S = g(h), ∂S/∂h = L/2 − πh/4, nothing on a body)."""
         h = self.depth_cap_m(q_m)
-        return np.concatenate([lobe_area_m2_per_m(h, self.strap_length_m),
-                               0.5 * self.strap_length_m - 0.25 * math.pi * h,
+        return np.concatenate([lobe_area_m2_per_m(h, self.wall_m),
+                               0.5 * self.wall_m - 0.25 * math.pi * h,
                                np.zeros(self.n_samples)])
 
     def weights(self, state: np.ndarray) -> np.ndarray:
@@ -375,7 +395,7 @@ class SpillGeometry:
         cap = self.sample_share(held)
         gate = cap > 0.0
         # Generalised force on φ over the lobe's inertia m·(L/2)² (it swings out over L/2).
-        inertia = self.mass_kg * (0.5 * self.strap_length_m) ** 2
+        inertia = self.mass_kg * (0.5 * self.wall_m) ** 2
         drive = gauge_pa * self.edge_m * self.mean_section_m2(state, q_m, section)
         rate = np.where(gate, rate + dt_s * drive / inertia, 0.0)
         phi_next = phi + dt_s * rate
@@ -504,7 +524,7 @@ class SideWallSpill(LeafSystem):
                      for X, (_, kind, params, radius, body)
                      in zip(poses, self._obstacles, strict=True)]
         result = (held, sections(self._starts_W[held], self._normals_W[held], self._axis,
-                                 caps, g.strap_length_m, obstacles, self._points,
+                                 caps, g.wall_m, obstacles, self._points,
                                  self._strips[held]))
         self._last_sections = (key, result)
         value.set_value(result)

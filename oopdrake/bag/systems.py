@@ -75,7 +75,8 @@ def add_bag_panels(plant, scene_graph, mount, scenario: Scenario) -> BagHandles:
                                       side_wall_spill=bag.spill == "side_walls",
                                       spill_edge_spacing_m=bag.spill_edge_spacing_m,
                                       spill_hold_gate_m=bag.spill_hold_gate_m,
-                                      spill_section_points=bag.spill_section_points),
+                                      spill_section_points=bag.spill_section_points,
+                                      side_wall_m=bag.side_wall_height_m or None),
                    PanelContact(hydroelastic_modulus_pa=bag.panel_hydroelastic_modulus_pa,
                                 rigid=bag.panel_contact == "rigid"))
 
