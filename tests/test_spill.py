@@ -475,3 +475,48 @@ def test_side_walls_higher_than_the_straps_keep_their_fabric_at_the_strap():
     assert np.allclose(tall.mass_kg, one_high.mass_kg * wall / strap, rtol=1e-12)
     with pytest.raises(UserError, match="side wall height"):
         SpillGeometry.of(layout, 0.25, side_wall_m=0.10)
+
+
+def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchanged(monkeypatch):
+    """The sections are kept with the held points, depth caps and obstacle poses they came
+    from: a change of the lobes' opening alone reuses them (no new kernel call, same bits);
+    a change of the panels' travel or of the held points computes them again, bit-for-bit
+    what a fresh system gives for the same state."""
+    import oopdrake.bag.spill as spill_module
+    from oopdrake.simulate import build_diagram
+
+    calls = []
+    kernel = spill_module.sections
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return kernel(*args, **kwargs)
+
+    monkeypatch.setattr(spill_module, "sections", counted)
+    scenario = load_scenario(FREE, [PLATE])
+
+    def section_of(built, root, q_m: float, phi: float, held: np.ndarray) -> np.ndarray:
+        """The spill's section output with every panel at ``q_m`` and the given lobe state."""
+        plant_context = built.plant.GetMyMutableContextFromRoot(root)
+        for joint in built.bag.joints:
+            joint.set_translation(plant_context, q_m)
+        spill = built.diagram.GetSubsystemByName("side_wall_spill")
+        context = spill.GetMyMutableContextFromRoot(root)
+        g = spill.geometry
+        context.SetDiscreteState(np.concatenate([np.full(g.n, phi), np.zeros(g.n),
+                                                 np.ones(g.n), held.astype(float)]))
+        return spill.GetOutputPort("section").Eval(context).copy()
+
+    built = build_diagram(scenario)
+    root = built.diagram.CreateDefaultContext()
+    m = built.bag.spill.n_samples
+    every = np.ones(m, dtype=bool)
+    first = section_of(built, root, 0.03, 0.5, every)
+    assert len(calls) == 1
+    assert np.array_equal(section_of(built, root, 0.03, 0.8, every), first)
+    assert len(calls) == 1
+    for q_m, held in ((0.05, every), (0.05, np.arange(m) % 3 == 0)):
+        again = section_of(built, root, q_m, 0.8, held)
+        other = build_diagram(scenario)
+        fresh = section_of(other, other.diagram.CreateDefaultContext(), q_m, 0.8, held)
+        assert np.array_equal(again, fresh) and not np.array_equal(again, first)
