@@ -1,4 +1,5 @@
-"""tools/fidelity.py's effects of a 2³ table, on a response whose effects are known."""
+"""tools/fidelity.py's effects within the pairs of a 2³ table, on a response whose effects are
+known."""
 
 from __future__ import annotations
 
@@ -27,12 +28,6 @@ def table() -> pd.DataFrame:
         rows.append({"A": 5.2 + 3.8 * a, "B": 0.32 + 0.18 * b, "C": 0.005 + 0.005 * c,
                      "y": 10 + 3 * a + 2 * b - 1.5 * a * b * c})
     return pd.DataFrame(rows)
-
-
-def test_all_effects_are_twice_the_coded_coefficients(table):
-    effects = _fidelity_tool().all_effects(table, "y")
-    assert effects == pytest.approx({"A": 6.0, "B": 4.0, "C": 0.0, "AB": 0.0, "AC": 0.0,
-                                     "BC": 0.0, "ABC": -3.0}, abs=1e-12)
 
 
 def test_pair_effects_of_b_follow_the_three_factor_interaction(table):

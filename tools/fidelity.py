@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from oopdrake.doe.analysis import fit_response
 from oopdrake.doe.lenth import lenth
 from oopdrake.gas.model import AMBIENT_PRESSURE_PA
 from oopdrake.occupant.dummies.regions import REGIONS
@@ -50,20 +51,6 @@ def main_effects(table: pd.DataFrame, response: str) -> dict[str, float]:
     for f in FACTORS:
         high = table[f] == table[f].max()
         out[f] = float(table.loc[high, response].mean() - table.loc[~high, response].mean())
-    return out
-
-
-def all_effects(table: pd.DataFrame, response: str) -> dict[str, float]:
-    """The seven effects of a 2³ table (A, B, C and their interactions), each the mean where
-    its coded contrast is +1 minus the mean where it is −1."""
-    coded = {f: (table[f] == table[f].max()).map({True: 1, False: -1}) for f in FACTORS}
-    out = {}
-    for term in ("A", "B", "C", "AB", "AC", "BC", "ABC"):
-        contrast = pd.Series(1, index=table.index)
-        for f in term:
-            contrast = contrast * coded[f]
-        out[term] = float(table.loc[contrast > 0, response].mean()
-                          - table.loc[contrast < 0, response].mean())
     return out
 
 
@@ -135,14 +122,15 @@ def sid2s_section(runs: pd.DataFrame, study: pd.DataFrame) -> list[str]:
               f"{lenth([1.0] * 7).t_crit:.2f} for α = 0.05):", "",
               "| response | (1)→b ours / study | a→ab | c→bc | ac→abc | B's Lenth t, study |",
               "|---|---|---|---|---|---|"]
+    levels = {f: (float(study_coded[f].min()), float(study_coded[f].max())) for f in FACTORS}
     for theirs, mine in SID2S_RESPONSES.items():
         if mine not in ours.columns:
             continue
         p_o = pair_effects(ours.reset_index(), mine)
         p_s = pair_effects(study_coded.reset_index(), theirs)
-        e_s = all_effects(study_coded.reset_index(), theirs)
-        pse = lenth(list(e_s.values())).pse
-        t_b = e_s["B"] / pse if pse else float("nan")
+        fit = fit_response(study_coded, levels, theirs)  # the saturated 2³, Lenth on its effects
+        t_b = next(e.t_lenth for e in fit.effects if e.term == "B")
+        t_b = float("nan") if t_b is None else t_b
         cells = " | ".join(f"{_fmt(o, 2)} / {_fmt(t, 2)}" for o, t in zip(p_o, p_s, strict=True))
         lines.append(f"| {mine} | {cells} | {_fmt(t_b, 2)} |")
     return lines
