@@ -473,7 +473,7 @@ def test_side_walls_higher_than_the_straps_keep_their_fabric_at_the_strap():
     assert tall.volume_gradient_m2(state, q).sum() == pytest.approx(
         edge * (wall / 2.0 - math.pi * 0.12 / 4.0), rel=1e-12)
     assert np.allclose(tall.mass_kg, one_high.mass_kg * wall / strap, rtol=1e-12)
-    with pytest.raises(UserError, match="side wall height"):
+    with pytest.raises(UserError, match="side_wall_m"):
         SpillGeometry.of(layout, 0.25, side_wall_m=0.10)
 
 

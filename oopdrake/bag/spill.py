@@ -193,9 +193,9 @@ class SpillGeometry:
 
     def __post_init__(self) -> None:
         if self.side_wall_m is not None and not self.side_wall_m >= self.strap_length_m:
-            raise UserError(f"airbag side wall height {self.side_wall_m} m must be at least "
-                            f"the strap length {self.strap_length_m} m (or 0: the strap "
-                            "length)")
+            raise UserError(f"SpillGeometry.side_wall_m = {self.side_wall_m} m must be at "
+                            f"least the strap length {self.strap_length_m} m (or None: the "
+                            "strap length)")
 
     @property
     def wall_m(self) -> float:
