@@ -21,7 +21,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Context, DiagramBuilder
+from pydrake.systems.framework import Context, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import VectorLogSink
 
 from oopdrake.bag.membrane import BagGeometry, BagHandles
@@ -34,6 +34,7 @@ from oopdrake.bag.systems import (
     add_bag_load_on_occupant,
     add_bag_panels,
 )
+from oopdrake.bag.tension_constraints import install_tension_monitor
 from oopdrake.errors import UserError
 from oopdrake.gas.airbag import LOG_CHANNELS as GAS_CHANNELS
 from oopdrake.gas.airbag import AirbagGas
@@ -208,6 +209,38 @@ def collect_channels(built: Built, context) -> pd.DataFrame:
     return pd.DataFrame(columns)
 
 
+def new_simulator(built: Built) -> Simulator:
+    """A simulator of a built diagram with the bag's face-tension constraints kept at the
+    tension's implicit part between steps (:mod:`oopdrake.bag.tension_constraints`; idle, out
+    of the solver's problem, while the explicit load carries the whole tension). Add a monitor
+    of your own with :func:`add_monitor`, not ``set_monitor``, which would replace that one."""
+    simulator = Simulator(built.diagram)
+    if built.bag.tension_constraints is not None:
+        install_tension_monitor(simulator, built.plant, built.bag.tension_constraints,
+                                built.gas, built.airbag.load)
+    return simulator
+
+
+_STOPPING = (EventStatus.Severity.kReachedTermination, EventStatus.Severity.kFailed)
+
+
+def add_monitor(simulator: Simulator, monitor) -> None:
+    """Run ``monitor`` after every step, after the monitor the simulator already has; the
+    first one to return a non-succeeded status decides the step's."""
+    first = simulator.get_monitor()
+    if first is None:
+        simulator.set_monitor(monitor)
+        return
+
+    def both(context):
+        status = first(context)
+        if status is not None and status.severity() in _STOPPING:
+            return status
+        return monitor(context)
+
+    simulator.set_monitor(both)
+
+
 def advance_folded_to_fire(simulator: Simulator, plant, bag: BagHandles,
                            fire_time_s: float, duration_s: float) -> float:
     """Advance to the fire time (clamped to [0, ``duration_s``]) with the bag's panels locked
@@ -274,7 +307,7 @@ def settled(scenario: Scenario) -> Settled:
         _SETTLED.move_to_end(key)
         return _SETTLED[key]
     built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     simulator.Initialize()
     # Stop at the fire time: the branched run takes the updates due then at its first step,
     # as the full run does.
@@ -320,7 +353,7 @@ def run_scenario(scenario: Scenario, meshcat: Meshcat | None = None,
         except (RuntimeError, ArithmeticError):
             start = None  # the full run below meets the failure and reports it
     built = build_diagram(scenario, meshcat, publish_period_s)
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
     gas_context = built.gas.GetMyContextFromRoot(context)

@@ -118,16 +118,20 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(soft_ball):
     centre (its round side across the panels, flesh-like 300 kPa) no panel pushes across the
     deployment axis beyond the friction cone. Rigid contact boxes failed this: sunk into the
     soft field, their side walls pushed sideways."""
-    from pydrake.systems.analysis import Simulator
 
     from oopdrake.bag.membrane import combined_friction
-    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+    from oopdrake.simulate import (
+        add_monitor,
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
 
     scenario = load_scenario(FREE, [soft_ball, "duration_s=0.03"])
     built = build_diagram(scenario)
     plant, inspector = built.plant, built.scene_graph.model_inspector()
     panels = {body.index() for body in built.bag.panel_bodies(plant)}
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     plant_context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
     axis = np.array([1.0, 0.0, 0.0])  # the wall's bag deploys along world +x
     worst_excess, peak_axial = [0.0], [0.0]
@@ -149,7 +153,7 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(soft_ball):
             axial_sum += axial
         peak_axial[0] = max(peak_axial[0], axial_sum)
 
-    simulator.set_monitor(monitor)
+    add_monitor(simulator, monitor)
     simulator.Initialize()
     advance_folded_then_fired(simulator, plant, built.bag, 0.0, scenario.duration_s)
     assert peak_axial[0] > 200.0  # the bag does press the ball

@@ -172,16 +172,15 @@ def test_closed_form_agrees_with_the_scene_point_query():
     Drake's point query itself, sampled densely along the ray, finds the obstacle within the
     tolerance; i.e. only the sphere trace's give-up on grazing rays differs, and every ray
     that sphere tracing holds the closed form holds too."""
-    from pydrake.systems.analysis import Simulator
 
     from oopdrake.scenario import load_scenario
-    from oopdrake.simulate import build_diagram
+    from oopdrake.simulate import build_diagram, new_simulator
 
     scenario = load_scenario("scenarios/twg_3_3_3_6_sid2s.yaml",
                              ["airbag.strap_length_m=0.5", "airbag.panel_rows=4",
                               "airbag.panel_cols=5"])
     built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     simulator.Initialize()
     query = built.scene_graph.get_query_output_port().Eval(
         built.scene_graph.GetMyContextFromRoot(simulator.get_context()))

@@ -189,9 +189,13 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
     """Run the free-deployment bag against an obstacle body, sampling each step: gauge
     pressure, the panels' axial force on the obstacle, its contact area and the panels
     touching it, and the lobes' contact area."""
-    from pydrake.systems.analysis import Simulator
 
-    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+    from oopdrake.simulate import (
+        add_monitor,
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
 
     scenario = load_scenario(FREE, overrides)
     built = build_diagram(scenario)
@@ -199,7 +203,7 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
     inspector = built.scene_graph.model_inspector()
     panels = {body.index() for body in built.bag.panel_bodies(plant)}
     target = plant.GetBodyByName(obstacle).index()
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
     gas, geometry = built.gas, built.diagram.GetSubsystemByName("bag_geometry")
@@ -242,7 +246,7 @@ def _monitored(overrides: list[str], obstacle: str) -> dict[str, np.ndarray]:
         geometry_log = geometry.GetOutputPort("log").Eval(geometry.GetMyContextFromRoot(context))
         log["lobe_area_m2"].append(geometry_log[LOBE_AREA])
 
-    simulator.set_monitor(monitor)
+    add_monitor(simulator, monitor)
     simulator.Initialize()
     advance_folded_then_fired(simulator, plant, built.bag, scenario.airbag.fire_time_s,
                               scenario.duration_s)
@@ -278,14 +282,17 @@ def test_a_face_on_a_ball_wraps_it_more_as_the_pressure_rises(soft_ball):
 def _plate_moved_to(y_m: float):
     """The free-deployment bag 30 ms against the rigid plate moved to world y = ``y_m``
     (centre): the built diagram and the simulator at its end."""
-    from pydrake.systems.analysis import Simulator
 
-    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+    from oopdrake.simulate import (
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
 
     shifted = PLATE.replace("[0.08, 0, 0.9]", f"[0.08, {y_m}, 0.9]")
     scenario = load_scenario(FREE, [shifted, "duration_s=0.03"])
     built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     simulator.Initialize()
     advance_folded_then_fired(simulator, built.plant, built.bag, scenario.airbag.fire_time_s,
                               scenario.duration_s)

@@ -135,12 +135,13 @@ def overhead_ratio(config: str) -> dict[str, float]:
         advance_folded_then_fired,
         build_diagram,
         collect_channels,
+        new_simulator,
     )
 
     path, overrides = SCENARIOS[config]
     scenario = load_scenario(ROOT / path, overrides)
     built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     simulator.Initialize()
     fire, end = scenario.airbag.fire_time_s, scenario.duration_s
     start = time.perf_counter()
@@ -164,6 +165,10 @@ def overhead_ratio(config: str) -> dict[str, float]:
                                           np.hstack([forces, forces[:, -1:]]))))
     builder.Connect(source.get_output_port(), plant.get_actuation_input_port(bag.model_instance))
     bare_sim = Simulator(builder.Build())
+    if bag.tension_constraints is not None:  # idle, as in the full run at this step
+        bag.tension_constraints.set_tension(
+            plant, plant.GetMyMutableContextFromRoot(bare_sim.get_mutable_context()), 0.0,
+            active=False)
     bare_sim.Initialize()
     start = time.perf_counter()
     advance_folded_then_fired(bare_sim, plant, bag, fire, end)

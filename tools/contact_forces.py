@@ -26,12 +26,16 @@ import argparse
 from collections import defaultdict
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
 from oopdrake.bag.membrane import combined_friction
 from oopdrake.scenario import load_scenario
-from oopdrake.simulate import advance_folded_then_fired, build_diagram
+from oopdrake.simulate import (
+    add_monitor,
+    advance_folded_then_fired,
+    build_diagram,
+    new_simulator,
+)
 
 VENTED_GAUGE_PA = 1e3
 
@@ -44,7 +48,7 @@ def main() -> None:
     scenario = load_scenario(args.scenario, args.set)
     built = build_diagram(scenario)
     plant = built.plant
-    simulator = Simulator(built.diagram)
+    simulator = new_simulator(built)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
     gas_context = built.gas.GetMyContextFromRoot(root)
@@ -96,7 +100,7 @@ def main() -> None:
         steps.append((gauge, dict(per_body)))
         return EventStatus.DidNothing()
 
-    simulator.set_monitor(monitor)
+    add_monitor(simulator, monitor)
     simulator.Initialize()
     advance_folded_then_fired(simulator, plant, built.bag, scenario.airbag.fire_time_s,
                               scenario.duration_s)

@@ -29,12 +29,16 @@ def main() -> int:
     args = parser.parse_args()
 
     from pydrake.multibody.tree import BodyIndex
-    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import EventStatus
 
     from oopdrake.errors import UserError
     from oopdrake.scenario import load_scenario
-    from oopdrake.simulate import advance_folded_then_fired, build_diagram
+    from oopdrake.simulate import (
+        add_monitor,
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
 
     try:
         scenario = load_scenario(args.scenario, args.overrides)
@@ -77,8 +81,8 @@ def main() -> int:
             peak.update(time_s=t - fire, push_n=total)
         return EventStatus.Succeeded()
 
-    simulator = Simulator(built.diagram)
-    simulator.set_monitor(monitor)
+    simulator = new_simulator(built)
+    add_monitor(simulator, monitor)
     simulator.Initialize()
     advance_folded_then_fired(simulator, built.plant, built.bag, fire, scenario.duration_s)
     plant = built.plant

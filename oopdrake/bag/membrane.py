@@ -54,6 +54,11 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS
 from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M, SpillGeometry
+from oopdrake.bag.tension_constraints import (
+    TensionConstraints,
+    implicit_tension_supported,
+    linear_tension_forces_n,
+)
 from oopdrake.errors import UserError
 
 
@@ -171,6 +176,9 @@ class BagHandles:
     panel_mass_kg: float
     geometry_ids: list
     spill: SpillGeometry
+    #: The face tension's implicit part (None: a plant whose solver cannot take it, or no
+    #: face tension; the explicit tension is then capped at the step's limit).
+    tension_constraints: TensionConstraints | None = None
 
     def panel_bodies(self, plant: MultibodyPlant) -> list:
         """The panel bodies, in layout order."""
@@ -259,7 +267,10 @@ def add_bag(
                              enabled=membrane.side_wall_spill,
                              edge_spacing_m=membrane.spill_edge_spacing_m,
                              side_wall_m=membrane.side_wall_m)
-    return BagHandles(layout, membrane, instance, module, joints, m, ids, spill)
+    constraints = None
+    if membrane.face_tension_radius_m > 0.0 and implicit_tension_supported(plant):
+        constraints = TensionConstraints.add(plant, layout, [j.child_body() for j in joints])
+    return BagHandles(layout, membrane, instance, module, joints, m, ids, spill, constraints)
 
 
 class BagGeometry(LeafSystem):
@@ -479,7 +490,10 @@ class MembraneLoad(LeafSystem):
     strap is a one-sided spring-damper, −k·(q − L) − c·v while q > L, never pushing (k: the
     bag's straps' EA / L shared over the panels, :func:`panel_strap_stiffness_n_per_m`), and
     the tension is the face's pull towards its neighbours (:func:`face_tension_forces_n`) with
-    T = (p − p_amb)·R, at most :func:`stable_face_tension_n_per_m` of the plant's step.
+    T = (p − p_amb)·R. Up to :func:`stable_face_tension_n_per_m` of the plant's step it is
+    applied here; the excess goes to the bag's distance constraints, which the solver treats
+    implicitly (:mod:`oopdrake.bag.tension_constraints`: their linear spring acts there, the
+    rest of the excess's pull here). A plant without them caps T at the step's limit.
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``spill_state``. Output:
     ``panel_forces_n`` (n, N), for the bag's actuation input port: each panel's prismatic joint
     has an actuator (:func:`add_bag`), so the forces enter the plant as one generalized-force
@@ -500,7 +514,12 @@ class MembraneLoad(LeafSystem):
         self._radius = membrane.face_tension_radius_m
         self._coupling = FaceCoupling.of(layout)
         self._spill = handles.spill
-        self._max_tension = stable_face_tension_n_per_m(layout, membrane, plant.time_step())
+        self._explicit_tension = stable_face_tension_n_per_m(layout, membrane,
+                                                             plant.time_step())
+        self._implicit = handles.tension_constraints is not None
+        if self._implicit:
+            self._pairs = (self._coupling.i, self._coupling.j,
+                           handles.tension_constraints.stiffness_per_tension_m)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
@@ -515,14 +534,25 @@ class MembraneLoad(LeafSystem):
 
     @property
     def max_face_tension_n_per_m(self) -> float:
-        """The stability cap on the face tension at the plant's step, N/m."""
-        return self._max_tension
+        """The cap on the face tension at the plant's step, N/m: none (inf) when the excess
+        over the explicit limit goes to the implicit constraints."""
+        return math.inf if self._implicit else self._explicit_tension
+
+    def implicit_tension_n_per_m(self, pressure_pa: float) -> float:
+        """The part of the face tension, N/m, past the explicit limit that the bag's
+        constraints carry (0 without them)."""
+        if not self._implicit:
+            return 0.0
+        return max(float(self.face_tension_n_per_m(pressure_pa)) - self._explicit_tension, 0.0)
 
     def panel_forces_n(self, pressure_pa: float, q_m: np.ndarray, v_mps: np.ndarray,
                        lobes: np.ndarray | None = None,
                        section: np.ndarray | None = None) -> np.ndarray:
-        """Axial force on each panel (N, + outward); ``lobes`` is the spill state (none open
-        when omitted), ``section`` its edge points' lobe sections (every lobe its edge's
+        """Axial force on each panel (N, + outward) through its actuator (with the bag's
+        tension constraints active, their linear spring is not in it: add
+        :func:`~oopdrake.bag.tension_constraints.linear_tension_forces_n` of
+        :meth:`implicit_tension_n_per_m` for the whole load); ``lobes`` is the spill state
+        (none open when omitted), ``section`` its edge points' lobe sections (every lobe its edge's
         stadium when omitted)."""
         stretch = q_m - self._strap
         strap = np.where(stretch > 0.0, -self._k * stretch - self._c * v_mps, 0.0)
@@ -531,9 +561,14 @@ class MembraneLoad(LeafSystem):
         if lobes is not None:
             area = area + self._spill.volume_gradient_m2(lobes, q_m, section)
         forces = (pressure_pa - self._p_amb) * area + strap
-        tension = min(float(self.face_tension_n_per_m(pressure_pa)), self._max_tension)
+        tension = float(self.face_tension_n_per_m(pressure_pa))
+        if not self._implicit:
+            tension = min(tension, self._explicit_tension)
         if tension > 0.0:  # none without a radius, below ambient, or with no room in the step
             forces += face_tension_forces_n(self._coupling, q_m, tension)
+        excess = self.implicit_tension_n_per_m(pressure_pa)
+        if excess > 0.0:  # its linear spring acts through the constraints
+            forces -= linear_tension_forces_n(self._pairs, q_m, excess)
         return forces
 
     def _calc(self, context: Context, output) -> None:
