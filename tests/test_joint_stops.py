@@ -1,4 +1,5 @@
-"""Elastic neck end stops: inside the range nothing, past it a spring that only pushes back."""
+"""Elastic end stops of the neck and the thorax's deflection channels: inside the range nothing,
+past it a spring that only pushes back."""
 
 from __future__ import annotations
 
@@ -58,13 +59,26 @@ def _head_under_torque(torque_nm: float, duration_s: float = 1.0):
     return angle, spec, {k: v[-1] for k, v in data.items()}
 
 
-def test_every_dummy_neck_has_elastic_stops_inside_its_hard_limits():
+def test_every_dummy_neck_and_deflection_channel_has_elastic_stops_inside_its_hard_limits():
+    """The neck joints stop past their range of motion, each deflection channel at its
+    deflection limit; the rigid SDF limits lie further out, as backstops."""
+    necks = {"lower_neck_joint", "upper_neck_joint", "lower_neck_lat_joint",
+             "upper_neck_lat_joint"}
     for name in dummies.NAMES:
         spec = dummies.get(name)
-        assert set(spec.end_stops) == {"lower_neck_joint", "upper_neck_joint",
-                                       "lower_neck_lat_joint", "upper_neck_lat_joint"}
-        for range_rad, k, c in spec.end_stops.values():
-            assert 0.0 < range_rad < np.pi / 2 and k > 0.0 and c > 0.0
+        channels = set(spec.deflection_joints.values())
+        assert set(spec.end_stops) == necks | channels
+        builder = DiagramBuilder()
+        plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+        instance = dummies.add_dummy(plant, Parser(plant), name)
+        for joint, (reach, k, c, ramp) in spec.end_stops.items():
+            assert k > 0.0 and c > 0.0 and 0.0 < ramp < reach
+            hard = plant.GetJointByName(joint, instance).position_upper_limits()[0]
+            assert hard > reach
+            if joint in necks:
+                assert reach < np.pi / 2
+            else:
+                assert reach == TABLES[name].rib_max_deflection_m
 
 
 def test_stop_torque_is_zero_inside_the_range_and_only_pushes_back():
@@ -87,7 +101,7 @@ def test_head_pushed_past_the_range_settles_where_spring_and_stop_balance():
     """Static equilibrium T = k_spring·q + k_stop·(q − range), and the upper neck load cell
     reads the whole moment T (J211: a torque +y on the head is extension, My < 0)."""
     spec = dummies.get(NAME)
-    range_rad, k_stop, _ = spec.end_stops["upper_neck_joint"]
+    range_rad, k_stop, _, _ = spec.end_stops["upper_neck_joint"]
     k_spring = 2 * TABLES[NAME].neck_flexion_nm_per_rad  # per joint, two in series
     torque = k_spring * (range_rad + 0.2) + k_stop * 0.2  # settles 0.2 rad past the range
     angle, _, ch = _head_under_torque(torque)
@@ -95,3 +109,57 @@ def test_head_pushed_past_the_range_settles_where_spring_and_stop_balance():
     assert expected == pytest.approx(range_rad + 0.2)
     assert angle == pytest.approx(expected, abs=2e-3)
     assert abs(ch["upper_neck_my_nm"]) == pytest.approx(torque, rel=0.02)
+
+
+def _sternum_into_its_stop(step_s: float, speed_mps: float) -> float:
+    """3yo, pelvis welded, every joint locked but the sternum's (and its damping node's); the
+    sternum starts at its deflection limit moving inward at ``speed_mps``. Returns its largest
+    travel past the limit, m, sampled every step."""
+    name = "hiii_3yo"
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=step_s, discrete_contact_approximation="similar"),
+        builder)
+    instance = dummies.add_dummy(plant, Parser(plant), name)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pelvis", instance))
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.Finalize()
+    spec = dummies.get(name)
+    add_joint_end_stops(builder, plant, spec, instance)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    free = {"sternum_joint", "sternum_damping_joint"}
+    for j in plant.GetJointIndices(instance):
+        joint = plant.get_joint(j)
+        if joint.num_velocities() == 1 and joint.name() not in free:
+            joint.Lock(plant_context)
+    limit = TABLES[name].rib_max_deflection_m
+    for joint_name in free:
+        plant.GetJointByName(joint_name, instance).set_translation(plant_context, limit)
+    plant.GetJointByName("sternum_joint", instance).set_translation_rate(plant_context,
+                                                                       speed_mps)
+    sternum = plant.GetJointByName("sternum_joint", instance)
+    simulator = Simulator(diagram, context)
+    deepest = 0.0
+    for k in range(1, int(round(0.004 / step_s)) + 1):
+        simulator.AdvanceTo(k * step_s)
+        deepest = max(deepest, sternum.get_translation(plant_context) - limit)
+    return deepest
+
+
+def test_a_fast_sternum_bottoms_out_over_several_steps_whatever_the_step():
+    """The sternum arriving at its limit at 12.7 m/s (the 3yo's fastest in the study) is
+    stopped by the elastic stop within about v/ω, ω = √(k_stop / m): less than the undamped
+    reach, more than 0.6 of it (the stop's damping ratio of 0.3 in full from the start would
+    leave 0.672; the damping material's Maxwell arm takes a little more, measured 0.63), and
+    by the same travel within 5 % at 1e-4 s as at 2.5e-5 s (3.15 / 3.27 mm; a rigid limit
+    stops it in one step)."""
+    name = "hiii_3yo"
+    reach, k_stop, _, _ = dummies.get(name).end_stops["sternum_joint"]
+    mass = next(c.mass_kg for c in TABLES[name].channels if c.channel == "sternum")
+    speed = 12.7
+    undamped = speed * np.sqrt(mass / k_stop)
+    coarse, fine = _sternum_into_its_stop(1e-4, speed), _sternum_into_its_stop(2.5e-5, speed)
+    assert 0.6 * undamped < fine < undamped
+    assert coarse == pytest.approx(fine, rel=0.05)

@@ -165,11 +165,15 @@ def readme_tables() -> str:
         lines += ["", f"#### `{name}` joints (limits rad or m; damping N m s/rad or N s/m; "
                   "stiffness N m/rad or N/m)", "",
                   "| joint | type | parent -> child | axis (model) | limits | damping | "
-                  "stiffness |", "|---|---|---|---|---|---|---|"]
+                  "stiffness | elastic end stop past ±range: range, stiffness, damping, ramp |",
+                  "|---|---|---|---|---|---|---|---|"]
         for j in lay.joints:
+            stop = (f"{_f(j.stop_range_rad)}, {_f(j.stop_stiffness_nm_per_rad)}, "
+                    f"{_f(j.stop_damping_nms_per_rad)}, {_f(j.stop_damping_ramp)}"
+                    if j.stop_range_rad > 0.0 else "-")
             lines.append(f"| {j.name} | {j.kind} | {j.parent} -> {j.child} | {_v(j.axis)} | "
                          f"[{_f(j.lower)}, {_f(j.upper)}] | {_f(j.damping)} | "
-                         f"{_f(j.stiffness)} |")
+                         f"{_f(j.stiffness)} | {stop} |")
         lines.append("")
     return "\n".join(lines)
 if __name__ == "__main__":

@@ -68,9 +68,10 @@ class DummySpec:
     total_mass_kg: float  #: published total mass the model reproduces
     segment_masses_kg: Mapping[str, tuple[tuple[str, ...], float]]  #: segment -> (bodies, kg)
     sitting_height_m: float
-    #: joint -> (range of motion rad, stop stiffness N m/rad, stop damping N m s/rad) of the
-    #: joints with an elastic end stop (the neck; see oopdrake.occupant.joint_stops).
-    end_stops: Mapping[str, tuple[float, float, float]] = field(
+    #: joint -> (range of motion, stop stiffness, stop damping, damping ramp) of the joints with
+    #: an elastic end stop (the neck in rad, N m/rad, N m s/rad, rad; the deflection channels
+    #: in m, N/m, N s/m, m; see oopdrake.occupant.joint_stops).
+    end_stops: Mapping[str, tuple[float, float, float, float]] = field(
         default_factory=lambda: MappingProxyType({}))
     # Injury constants from oopdrake.injury (None while that module is absent).
     vc_scale_factor: float | None = None
@@ -168,7 +169,8 @@ def _spec(name: str) -> DummySpec:
         rib_viscoelastic_stiffness_n_per_m=t.rib_viscoelastic_stiffness_n_per_m,
         rib_viscoelastic_relaxation_s=t.rib_viscoelastic_relaxation_s,
         end_stops=MappingProxyType({
-            j.name: (j.stop_range_rad, j.stop_stiffness_nm_per_rad, j.stop_damping_nms_per_rad)
+            j.name: (j.stop_range_rad, j.stop_stiffness_nm_per_rad, j.stop_damping_nms_per_rad,
+                     j.stop_damping_ramp)
             for j in lay.joints if j.stop_range_rad > 0.0}),
         **_injury_constants(name),
     )

@@ -30,6 +30,25 @@ NECK_STOP_STIFFNESS_FACTOR = 20.0
 NECK_STOP_DAMPING_RATIO = 0.3
 #: The rigid joint limit is a backstop this far past the range (rad).
 NECK_STOP_TRAVEL_RAD = 0.6
+#: Depth into a neck stop over which its damping grows to the full value, rad (assumption:
+#: small against the ~0.2–0.3 rad a violent swing takes to stop).
+NECK_STOP_DAMPING_RAMP_RAD = 0.05
+#: A deflection channel bottoms out at its deflection limit (rib_max_deflection_m) on an
+#: elastic stop, not a rigid one: a rigid joint limit stopped the HIII 3yo's sternum, arriving
+#: at 12.7 m/s in the study's sealed A = 9, 14 cm run, within one step, and the jolt through
+#: the spine put a one-sample spike in the neck load cells whose filtered peak followed the
+#: step (upper-neck tension 728 / 872 / 972 / 1037 N at 1e-4 / 5e-5 / 2.5e-5 / 1.25e-5 s).
+#: Stop stiffness = this × the channel's spring (assumption: the sternum assembly on the
+#: spine box's bumper, 0.15 kg at 12.7 m/s stopped within ~5 mm: ω = v / 5 mm, k = m·ω² ≈ 60 ×
+#: its 15 kN/m spring), damping ratio with the channel's mass (as the neck stop's 0.3).
+RIB_STOP_STIFFNESS_FACTOR = 60.0
+RIB_STOP_DAMPING_RATIO = 0.3
+#: The damping of a rib stop grows over its first this much, m (assumption: about half the
+#: ~5 mm it takes to stop the fastest sternum, as a Hunt–Crossley bumper's damping grows with
+#: its compression).
+RIB_STOP_DAMPING_RAMP_M = 0.002
+#: The rigid joint limit of a deflection channel is a backstop this far past its stop, m.
+RIB_STOP_TRAVEL_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -77,6 +96,8 @@ class JointSpec:
     stop_range_rad: float = 0.0
     stop_stiffness_nm_per_rad: float = 0.0
     stop_damping_nms_per_rad: float = 0.0
+    #: Depth into the stop over which its damping grows to the full value (rad or m).
+    stop_damping_ramp: float = NECK_STOP_DAMPING_RAMP_RAD
 
 
 @dataclass(frozen=True)
@@ -184,7 +205,7 @@ def make_layout(t: DummyTable) -> Layout:
             ]
             inertia = ellipsoid_inertia(ch.mass_kg, (0.5 * depth, 0.5 * width, 0.5 * spacing))
             axis: Vec3 = (0.0, -1.0, 0.0)  # left -> right: inward for a left-side blow
-            lower, upper = -dmax, dmax
+            lower, upper = -dmax - RIB_STOP_TRAVEL_M, dmax + RIB_STOP_TRAVEL_M
         else:
             rr = (0.3 * depth, 0.35 * width, 0.11 * h)
             com = (0.5 * depth - rr[0], 0.0, z)
@@ -192,11 +213,14 @@ def make_layout(t: DummyTable) -> Layout:
                               modulus_pa=t.rib_flesh_modulus_pa)]
             inertia = ellipsoid_inertia(ch.mass_kg, rr)
             axis = (-1.0, 0.0, 0.0)  # front -> back: inward for a frontal blow
-            lower, upper = -0.01, dmax
+            lower, upper = -0.01, dmax + RIB_STOP_TRAVEL_M
         add_link(ch.channel, ch.mass_kg, com, inertia, rib_geoms)
+        k_stop = RIB_STOP_STIFFNESS_FACTOR * ch.stiffness(t)
+        c_stop = round(2 * RIB_STOP_DAMPING_RATIO * math.sqrt(k_stop * ch.mass_kg), 4)
         joints.append(JointSpec(f"{ch.channel}_joint", "prismatic", "thoracic_spine", ch.channel,
                                 _r(com), axis, lower, upper, t.rib_damping_ns_per_m,
-                                ch.stiffness(t)))
+                                ch.stiffness(t), dmax, k_stop, c_stop,
+                                RIB_STOP_DAMPING_RAMP_M))
         if t.rib_viscoelastic_stiffness_n_per_m > 0.0:
             # The damping material's Maxwell arm: a light node on the rib's axis, from the
             # spine through the dashpot k1·τ, tied to the rib by the spring k1.
