@@ -527,3 +527,54 @@ def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchange
         other = build_diagram(scenario)
         fresh = section_of(other, other.diagram.CreateDefaultContext(), q_m, 0.8, held)
         assert np.array_equal(again, fresh) and not np.array_equal(again, first)
+
+
+def test_the_bag_geometry_reuses_its_volume_only_while_its_inputs_are_unchanged(monkeypatch):
+    """The bag's volume and its rate are kept with the inputs they came from: the same panel
+    state written again (a new cache ticket, the same bits) reuses them without computing
+    the lobes again; another travel computes them again, bit-for-bit what a fresh system
+    gives for that state."""
+    from oopdrake.bag.spill import SpillGeometry
+    from oopdrake.simulate import build_diagram
+
+    calls = {"volume": 0, "rate": 0}
+    volume, rate = SpillGeometry.volume_m3, SpillGeometry.dvdt_m3_per_s
+
+    def counted_volume(self, *args, **kwargs):
+        calls["volume"] += 1
+        return volume(self, *args, **kwargs)
+
+    def counted_rate(self, *args, **kwargs):
+        calls["rate"] += 1
+        return rate(self, *args, **kwargs)
+
+    monkeypatch.setattr(SpillGeometry, "volume_m3", counted_volume)
+    monkeypatch.setattr(SpillGeometry, "dvdt_m3_per_s", counted_rate)
+    scenario = load_scenario(FREE, [PLATE])
+
+    def geometry_at(built, root, q_m: float) -> tuple[float, float]:
+        """Volume and rate with every panel at ``q_m`` moving out at 3 m/s, lobes open."""
+        plant_context = built.plant.GetMyMutableContextFromRoot(root)
+        for joint in built.bag.joints:
+            joint.set_translation(plant_context, q_m)
+            joint.set_translation_rate(plant_context, 3.0)
+        spill = built.diagram.GetSubsystemByName("side_wall_spill")
+        g = spill.geometry
+        spill.GetMyMutableContextFromRoot(root).SetDiscreteState(np.concatenate(
+            [np.full(g.n, 0.5), np.zeros(g.n), np.ones(g.n), np.ones(g.n_samples)]))
+        geometry = built.diagram.GetSubsystemByName("bag_geometry")
+        context = geometry.GetMyContextFromRoot(root)
+        return (geometry.GetOutputPort("volume_m3").Eval(context)[0],
+                geometry.GetOutputPort("dvdt_m3_per_s").Eval(context)[0])
+
+    built = build_diagram(scenario)
+    root = built.diagram.CreateDefaultContext()
+    first = geometry_at(built, root, 0.05)
+    assert calls == {"volume": 1, "rate": 1}
+    assert geometry_at(built, root, 0.05) == first
+    assert calls == {"volume": 1, "rate": 1}
+    again = geometry_at(built, root, 0.07)
+    assert calls == {"volume": 2, "rate": 2}
+    other = build_diagram(scenario)
+    assert again == geometry_at(other, other.diagram.CreateDefaultContext(), 0.07)
+    assert again != first

@@ -339,6 +339,8 @@ class BagGeometry(LeafSystem):
             prerequisites_of_calc=contact)
         self.DeclareVectorOutputPort("log", len(self.LOG_CHANNELS), self._calc_log,
                                      prerequisites_of_calc=both)
+        self._last_volumes: tuple[bytes, tuple[float, float]] | None = None
+        self._last_dvdt: tuple[bytes, float] | None = None
 
     def _blocked_per_panel_m2(self, context: Context) -> np.ndarray:
         """Contact patch area on each panel face (m²), once per contact result (cached: the
@@ -373,20 +375,37 @@ class BagGeometry(LeafSystem):
         return float(np.minimum(blocked, self._layout.panel_area_m2).sum())
 
     def _volumes_m3(self, context: Context) -> tuple[float, float]:
-        """Panel columns plus lobes, and the lobes alone, m³."""
+        """Panel columns plus lobes, and the lobes alone, m³.
+
+        Like the spill's sections (:class:`oopdrake.bag.spill.SideWallSpill`), the volume and
+        its rate are asked for twice a step on the same inputs under different cache tickets
+        (by the loggers at a step's end, by the gas at the next step's start): the last value
+        is kept with its inputs and returned while they are bit-for-bit the same.
+        """
         q = self._state.Eval(context)[: self._n]
-        lobes = self._spill.volume_m3(self._lobes.Eval(context), q, self._section_of(context))
-        return self._layout.volume_m3(q) + lobes, lobes
+        lobe_state, section = self._lobes.Eval(context), self._section_of(context)
+        key = _key(q, lobe_state, section)
+        if self._last_volumes is not None and self._last_volumes[0] == key:
+            return self._last_volumes[1]
+        lobes = self._spill.volume_m3(lobe_state, q, section)
+        result = (self._layout.volume_m3(q) + lobes, lobes)
+        self._last_volumes = (key, result)
+        return result
 
     def _dvdt_m3_per_s(self, context: Context) -> float:
-        """Rate of the panel columns plus lobes, m³/s."""
+        """Rate of the panel columns plus lobes, m³/s (kept as :meth:`_volumes_m3` is)."""
         x = self._state.Eval(context)
         q, v = x[: self._n], x[self._n:]
         rate = (self._section_rate.Eval(context) if self._section_rate.HasValue(context)
                 else None)
-        return (self._layout.dvdt_m3_per_s(v)
-                + self._spill.dvdt_m3_per_s(self._lobes.Eval(context), q, v,
-                                            self._section_of(context), rate))
+        lobe_state, section = self._lobes.Eval(context), self._section_of(context)
+        key = _key(x, lobe_state, section, rate)
+        if self._last_dvdt is not None and self._last_dvdt[0] == key:
+            return self._last_dvdt[1]
+        result = (self._layout.dvdt_m3_per_s(v)
+                  + self._spill.dvdt_m3_per_s(lobe_state, q, v, section, rate))
+        self._last_dvdt = (key, result)
+        return result
 
     def _section_of(self, context: Context) -> np.ndarray | None:
         return self._section.Eval(context) if self._section.HasValue(context) else None
@@ -415,6 +434,11 @@ class BagGeometry(LeafSystem):
             lobe_volume, self._spill.contact_area_m2(self._lobes.Eval(context), q,
                                                      self._section_of(context)),
         ])
+
+
+def _key(*arrays: np.ndarray | None) -> bytes:
+    """The bytes of some input values (None: absent), to tell bit-for-bit equal inputs."""
+    return b"|".join(b"-" if a is None else np.ascontiguousarray(a).tobytes() for a in arrays)
 
 
 def _empty_contacts():
