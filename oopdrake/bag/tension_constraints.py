@@ -111,7 +111,9 @@ def install_tension_monitor(simulator, plant: MultibodyPlant, constraints: Tensi
     """
     root = simulator.get_context()
     pressure = gas.GetOutputPort("pressure_pa")
-    state = {"tension": None}
+    # A fresh context starts with every constraint idle.
+    constraints.set_tension(plant, plant.GetMyMutableContextFromRoot(root), 0.0, active=False)
+    state = {"tension": 0.0}
 
     def monitor(context: Context) -> EventStatus:
         tension = load.implicit_tension_n_per_m(float(pressure.Eval(
@@ -122,6 +124,4 @@ def install_tension_monitor(simulator, plant: MultibodyPlant, constraints: Tensi
         state["tension"] = tension
         return EventStatus.Succeeded()
 
-    constraints.set_tension(plant, plant.GetMyMutableContextFromRoot(root), 0.0, active=False)
-    state["tension"] = 0.0  # a fresh context starts with every constraint idle
     simulator.set_monitor(monitor)
