@@ -25,20 +25,36 @@ from oopdrake.occupant.sensors import add_dummy_sensors
 NAME = "hiii_6yo"
 
 
+def _welded_dummy(name: str, step_s: float):
+    """A dummy with its pelvis welded to the world, no gravity, its end stops wired (the
+    diagram not yet built): builder, plant, model instance, spec."""
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=step_s, discrete_contact_approximation="similar"),
+        builder)
+    instance = dummies.add_dummy(plant, Parser(plant), name)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pelvis", instance))
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.Finalize()
+    spec = dummies.get(name)
+    add_joint_end_stops(builder, plant, spec, instance)
+    return builder, plant, instance, spec
+
+
+def _lock_all_but(plant, plant_context, instance, free: set[str]) -> None:
+    """Lock every one-degree-of-freedom joint of the instance but those named in ``free``."""
+    for j in plant.GetJointIndices(instance):
+        joint = plant.get_joint(j)
+        if joint.num_velocities() == 1 and joint.name() not in free:
+            joint.Lock(plant_context)
+
+
 def _head_under_torque(torque_nm: float, duration_s: float = 1.0):
     """6yo with every joint locked but the upper neck; a constant torque about y on the head.
 
     Returns (final upper-neck angle rad, the spec, the sensor channels at the end).
     """
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="similar"), builder)
-    instance = dummies.add_dummy(plant, Parser(plant), NAME)
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pelvis", instance))
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    plant.Finalize()
-    spec = dummies.get(NAME)
-    add_joint_end_stops(builder, plant, spec, instance)
+    builder, plant, instance, spec = _welded_dummy(NAME, 1e-3)
     sensors = add_dummy_sensors(builder, plant, spec, instance)
     push = ExternallyAppliedSpatialForce()
     push.body_index = plant.GetBodyByName("head", instance).index()
@@ -49,10 +65,7 @@ def _head_under_torque(torque_nm: float, duration_s: float = 1.0):
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    for j in plant.GetJointIndices(instance):
-        joint = plant.get_joint(j)
-        if joint.num_velocities() == 1 and joint.name() != "upper_neck_joint":
-            joint.Lock(plant_context)
+    _lock_all_but(plant, plant_context, instance, {"upper_neck_joint"})
     Simulator(diagram, context).AdvanceTo(duration_s)
     angle = plant.GetJointByName("upper_neck_joint", instance).get_angle(plant_context)
     _, data = sensors.data(context)
@@ -116,24 +129,12 @@ def _sternum_into_its_stop(step_s: float, speed_mps: float) -> float:
     sternum starts at its deflection limit moving inward at ``speed_mps``. Returns its largest
     travel past the limit, m, sampled every step."""
     name = "hiii_3yo"
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=step_s, discrete_contact_approximation="similar"),
-        builder)
-    instance = dummies.add_dummy(plant, Parser(plant), name)
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pelvis", instance))
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    plant.Finalize()
-    spec = dummies.get(name)
-    add_joint_end_stops(builder, plant, spec, instance)
+    builder, plant, instance, _ = _welded_dummy(name, step_s)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
     free = {"sternum_joint", "sternum_damping_joint"}
-    for j in plant.GetJointIndices(instance):
-        joint = plant.get_joint(j)
-        if joint.num_velocities() == 1 and joint.name() not in free:
-            joint.Lock(plant_context)
+    _lock_all_but(plant, plant_context, instance, free)
     limit = TABLES[name].rib_max_deflection_m
     for joint_name in free:
         plant.GetJointByName(joint_name, instance).set_translation(plant_context, limit)

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import oopdrake.bag.membrane as membrane
-from oopdrake.bag.membrane import face_tension_forces_n
-from oopdrake.bag.tension_constraints import linear_tension_forces_n
+from oopdrake.bag.membrane import face_tension_forces_n, linear_face_tension_forces_n
 from oopdrake.scenario import load_scenario
 
 FREE = "scenarios/free_deployment.yaml"
@@ -45,13 +44,13 @@ def test_the_constraints_are_the_small_slope_part_of_the_face_pull():
 
     layout = BagLayout(rows=6, cols=8)
     coupling = FaceCoupling.of(layout)
-    pairs = (coupling.i, coupling.j, coupling.edge_m / coupling.span_m)
+    spring_per_tension = coupling.edge_m / coupling.span_m
     rng = np.random.default_rng(3)
     tension = 4000.0
     for scale in (1e-4, 1e-2, 0.2):
         q = rng.uniform(0.0, scale, layout.n_panels)
         whole = face_tension_forces_n(coupling, q, tension)
-        linear = linear_tension_forces_n(pairs, q, tension)
+        linear = linear_face_tension_forces_n(coupling, q, tension)
         rest = whole - linear
         # Small slopes s (here below 0.01): the rest is s²/2 of the pull, third order in s.
         if scale == 1e-4:
@@ -63,8 +62,8 @@ def test_the_constraints_are_the_small_slope_part_of_the_face_pull():
             bumped = q.copy()
             bumped[i] += dq
             stiffness = -(face_tension_forces_n(coupling, bumped, tension)
-                          - linear_tension_forces_n(pairs, bumped, tension) - rest)[i] / dq
-            spring = tension * pairs[2][(pairs[0] == i) | (pairs[1] == i)].sum()
+                          - linear_face_tension_forces_n(coupling, bumped, tension) - rest)[i] / dq
+            spring = tension * spring_per_tension[(coupling.i == i) | (coupling.j == i)].sum()
             assert -spring * (1 + 1e-6) <= stiffness <= 1e-6 * spring
 
 

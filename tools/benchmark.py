@@ -166,9 +166,8 @@ def overhead_ratio(config: str) -> dict[str, float]:
     builder.Connect(source.get_output_port(), plant.get_actuation_input_port(bag.model_instance))
     bare_sim = Simulator(builder.Build())
     if bag.tension_constraints is not None:  # idle, as in the full run at this step
-        bag.tension_constraints.set_tension(
-            plant, plant.GetMyMutableContextFromRoot(bare_sim.get_mutable_context()), 0.0,
-            active=False)
+        bag.tension_constraints.set_active(
+            plant, plant.GetMyMutableContextFromRoot(bare_sim.get_mutable_context()), False)
     bare_sim.Initialize()
     start = time.perf_counter()
     advance_folded_then_fired(bare_sim, plant, bag, fire, end)

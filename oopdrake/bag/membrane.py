@@ -53,12 +53,13 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS
-from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M, SpillGeometry
-from oopdrake.bag.tension_constraints import (
-    TensionConstraints,
-    implicit_tension_supported,
-    linear_tension_forces_n,
+from oopdrake.bag.spill import (
+    EDGE_SAMPLE_SPACING_M,
+    HOLD_GATE_M,
+    SpillGeometry,
+    bitwise_key,
 )
+from oopdrake.bag.tension_constraints import TensionConstraints, implicit_tension_supported
 from oopdrake.errors import UserError
 
 
@@ -384,7 +385,7 @@ class BagGeometry(LeafSystem):
         """
         q = self._state.Eval(context)[: self._n]
         lobe_state, section = self._lobes.Eval(context), self._section_of(context)
-        key = _key(q, lobe_state, section)
+        key = bitwise_key(q, lobe_state, section)
         if self._last_volumes is not None and self._last_volumes[0] == key:
             return self._last_volumes[1]
         lobes = self._spill.volume_m3(lobe_state, q, section)
@@ -399,7 +400,7 @@ class BagGeometry(LeafSystem):
         rate = (self._section_rate.Eval(context) if self._section_rate.HasValue(context)
                 else None)
         lobe_state, section = self._lobes.Eval(context), self._section_of(context)
-        key = _key(x, lobe_state, section, rate)
+        key = bitwise_key(x, lobe_state, section, rate)
         if self._last_dvdt is not None and self._last_dvdt[0] == key:
             return self._last_dvdt[1]
         result = (self._layout.dvdt_m3_per_s(v)
@@ -434,11 +435,6 @@ class BagGeometry(LeafSystem):
             lobe_volume, self._spill.contact_area_m2(self._lobes.Eval(context), q,
                                                      self._section_of(context)),
         ])
-
-
-def _key(*arrays: np.ndarray | None) -> bytes:
-    """The bytes of some input values (None: absent), to tell bit-for-bit equal inputs."""
-    return b"|".join(b"-" if a is None else np.ascontiguousarray(a).tobytes() for a in arrays)
 
 
 def _empty_contacts():
@@ -476,6 +472,18 @@ def face_tension_forces_n(coupling: FaceCoupling, q_m: np.ndarray,
     """
     step = q_m[coupling.j] - q_m[coupling.i]
     pull = tension_n_per_m * coupling.edge_m * step / np.hypot(coupling.span_m, step)
+    forces = np.zeros(len(q_m))
+    np.add.at(forces, coupling.i, pull)
+    np.add.at(forces, coupling.j, -pull)
+    return forces
+
+
+def linear_face_tension_forces_n(coupling: FaceCoupling, q_m: np.ndarray,
+                                 tension_n_per_m: float) -> np.ndarray:
+    """The small-slope part of :func:`face_tension_forces_n`, T·l·Δq / h between each pair:
+    the spring the bag's tension constraints carry (:mod:`oopdrake.bag.tension_constraints`)."""
+    pull = tension_n_per_m * (coupling.edge_m / coupling.span_m) * (
+        q_m[coupling.j] - q_m[coupling.i])
     forces = np.zeros(len(q_m))
     np.add.at(forces, coupling.i, pull)
     np.add.at(forces, coupling.j, -pull)
@@ -541,9 +549,6 @@ class MembraneLoad(LeafSystem):
         self._explicit_tension = stable_face_tension_n_per_m(layout, membrane,
                                                              plant.time_step())
         self._implicit = handles.tension_constraints is not None
-        if self._implicit:
-            self._pairs = (self._coupling.i, self._coupling.j,
-                           handles.tension_constraints.stiffness_per_tension_m)
         self._pressure = self.DeclareVectorInputPort("pressure_pa", 1)
         self._state = self.DeclareVectorInputPort("panel_state", 2 * self._n)
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
@@ -574,7 +579,7 @@ class MembraneLoad(LeafSystem):
                        section: np.ndarray | None = None) -> np.ndarray:
         """Axial force on each panel (N, + outward) through its actuator (with the bag's
         tension constraints active, their linear spring is not in it: add
-        :func:`~oopdrake.bag.tension_constraints.linear_tension_forces_n` of
+        :func:`linear_face_tension_forces_n` of
         :meth:`implicit_tension_n_per_m` for the whole load); ``lobes`` is the spill state
         (none open when omitted), ``section`` its edge points' lobe sections (every lobe its edge's
         stadium when omitted)."""
@@ -592,7 +597,7 @@ class MembraneLoad(LeafSystem):
             forces += face_tension_forces_n(self._coupling, q_m, tension)
         excess = self.implicit_tension_n_per_m(pressure_pa)
         if excess > 0.0:  # its linear spring acts through the constraints
-            forces -= linear_tension_forces_n(self._pairs, q_m, excess)
+            forces -= linear_face_tension_forces_n(self._coupling, q_m, excess)
         return forces
 
     def _calc(self, context: Context, output) -> None:

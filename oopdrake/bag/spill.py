@@ -404,6 +404,13 @@ class SpillGeometry:
                                held.astype(float)])
 
 
+def bitwise_key(*arrays: np.ndarray | None) -> bytes:
+    """The bytes of some input values (None: absent), to tell bit-for-bit equal inputs: a
+    system that is asked twice a step for the same values under different cache tickets keeps
+    its last result with this key (the spill's sections, the bag's volume)."""
+    return b"|".join(b"-" if a is None else np.ascontiguousarray(a).tobytes() for a in arrays)
+
+
 class SideWallSpill(LeafSystem):
     """The lobes' state, advanced once per plant step, and their push on the obstacles (see
     the module docstring).
@@ -514,8 +521,7 @@ class SideWallSpill(LeafSystem):
         caps = g.depth_cap_m(self._panels.Eval(context)[: g.n_panels])[held]
         query = self._query.Eval(context)
         poses = [query.GetPoseInWorld(gid) for gid, *_ in self._obstacles]
-        key = np.concatenate([held.astype(float), caps]
-                             + [X.GetAsMatrix34().ravel() for X in poses]).tobytes()
+        key = bitwise_key(held, caps, *(X.GetAsMatrix34() for X in poses))
         if self._last_sections is not None and self._last_sections[0] == key:
             value.set_value(self._last_sections[1])
             return

@@ -32,8 +32,8 @@ from pydrake.systems.framework import Context, EventStatus
 
 from oopdrake.bag.layout import BagLayout
 
-#: Stiffness of an idle constraint, N/m (Drake's parameters must be > 0; an idle constraint is
-#: also inactive, out of the solver's problem, once :func:`install_tension_monitor` has run).
+#: Smallest stiffness written, N/m (Drake's parameters must be > 0; an idle constraint is also
+#: inactive, out of the solver's problem, once :func:`install_tension_monitor` has run).
 _IDLE_STIFFNESS_N_PER_M = 1e-9
 
 
@@ -72,29 +72,20 @@ class TensionConstraints:
             params.append((bodies[i].index(), p_P, bodies[j].index(), p_Q))
         return cls(ids, params, edge / span, free)
 
-    def set_tension(self, plant: MultibodyPlant, context: Context, tension_n_per_m: float,
-                    active: bool) -> None:
-        """Write T_x into every constraint's stiffness in the plant's ``context``; inactive
-        constraints leave the solver's problem."""
+    def set_tension(self, plant: MultibodyPlant, context: Context,
+                    tension_n_per_m: float) -> None:
+        """Write T_x into every constraint's stiffness in the plant's ``context``."""
         for cid, (a, p_P, b, p_Q), k_per_t in zip(self.ids, self.params,
                                                   self.stiffness_per_tension_m, strict=True):
-            k = tension_n_per_m * k_per_t if active else _IDLE_STIFFNESS_N_PER_M
             plant.SetDistanceConstraintParams(
-                context, cid, DistanceConstraintParams(a, p_P, b, p_Q, self.free_length_m,
-                                                       max(k, _IDLE_STIFFNESS_N_PER_M), 0.0))
+                context, cid, DistanceConstraintParams(
+                    a, p_P, b, p_Q, self.free_length_m,
+                    max(tension_n_per_m * k_per_t, _IDLE_STIFFNESS_N_PER_M), 0.0))
+
+    def set_active(self, plant: MultibodyPlant, context: Context, active: bool) -> None:
+        """Put every constraint into the solver's problem, or take it out (idle)."""
+        for cid in self.ids:
             plant.SetConstraintActiveStatus(context, cid, active)
-
-
-def linear_tension_forces_n(layout_pairs: tuple[np.ndarray, np.ndarray, np.ndarray],
-                            q_m: np.ndarray, tension_n_per_m: float) -> np.ndarray:
-    """Axial force on each panel (N, + outward) of the constraints at T: k·(q_j − q_i) on i,
-    its opposite on j, with k = T·l / h (``layout_pairs``: i, j, l / h)."""
-    ii, jj, k_per_t = layout_pairs
-    pull = tension_n_per_m * k_per_t * (q_m[jj] - q_m[ii])
-    forces = np.zeros(len(q_m))
-    np.add.at(forces, ii, pull)
-    np.add.at(forces, jj, -pull)
-    return forces
 
 
 def install_tension_monitor(simulator, plant: MultibodyPlant, constraints: TensionConstraints,
@@ -104,7 +95,8 @@ def install_tension_monitor(simulator, plant: MultibodyPlant, constraints: Tensi
     Drake's monitor runs after every step (and at Initialize) with the diagram's context; the
     gas pressure it reads is the one the next step's explicit load uses
     (:meth:`~oopdrake.bag.membrane.MembraneLoad.implicit_tension_n_per_m`). The parameters
-    are written only while that tension is above zero, and once when it returns to zero.
+    are written only while that tension is above zero; the constraints enter the solver's
+    problem when it rises above zero and leave it when it falls back.
     pydrake hands the monitor the diagram's context itself; its parameters are set through the
     context's own API, which invalidates what depends on them. A caller's own monitor goes
     after it (:func:`oopdrake.simulate.add_monitor`).
@@ -112,16 +104,20 @@ def install_tension_monitor(simulator, plant: MultibodyPlant, constraints: Tensi
     root = simulator.get_context()
     pressure = gas.GetOutputPort("pressure_pa")
     # A fresh context starts with every constraint idle.
-    constraints.set_tension(plant, plant.GetMyMutableContextFromRoot(root), 0.0, active=False)
-    state = {"tension": 0.0}
+    constraints.set_active(plant, plant.GetMyMutableContextFromRoot(root), False)
+    state = {"active": False}
 
     def monitor(context: Context) -> EventStatus:
         tension = load.implicit_tension_n_per_m(float(pressure.Eval(
             gas.GetMyContextFromRoot(context))[0]))
-        if tension > 0.0 or state["tension"] != 0.0:
+        active = tension > 0.0
+        if active or state["active"]:
             plant_context = plant.GetMyMutableContextFromRoot(context)
-            constraints.set_tension(plant, plant_context, tension, active=tension > 0.0)
-        state["tension"] = tension
+            if active:
+                constraints.set_tension(plant, plant_context, tension)
+            if active != state["active"]:
+                constraints.set_active(plant, plant_context, active)
+                state["active"] = active
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
