@@ -9,11 +9,14 @@ default) and 2.5e-5 s, at the default step with 3 × 4, 6 × 8, 10 × 13 (the de
 apart, with the spill's hold gate at 20, 10 (the default), 5 and 2.5 mm, with the lobes'
 sections at 2, 4 (the default) and 8 Gauss points per smooth piece, and with the
 occupant's flesh meshes at 2, 1 (the default), 1/2 and 1/4 times their SDF's resolution
-hints (each axis with the others at their defaults). Prints (and writes as Markdown) the
-relative change of every reported metric against the finest of each axis, and for metrics
-with an IARV the change in percentage points of the IARV. Tolerances of issue 7: default
-settings within 5 % of the finest for peak rib/thorax deflection, deflection rate, Nij, neck
-forces and VC, within 10 % for HIC; the bag's peak pressure and the side-wall spill's peak
+hints (each axis with the others at their defaults), and the time steps 1e-4 to 1.25e-5 s
+again at the study's severest design corner (``CORNER``: run ``a``, the strong sealed bag on
+short straps), where the nominal runs' convergence says nothing of a dummy at its limits.
+Prints (and writes as Markdown) the relative change of every reported metric against the
+finest of each axis, and for metrics with an IARV the change in percentage points of the
+IARV. Tolerances of issue 7: default settings within 5 % of the finest for peak rib/thorax
+deflection, deflection rate, Nij, neck forces and VC, within 10 % for HIC; the bag's peak
+pressure and the side-wall spill's peak
 volume within 5 %. ``--set`` applies a scenario override to every variant
 (e.g. the face tension ``airbag.face_tension_radius_m=0.03``). ``--cache DIR`` keeps each
 finished variant's row there (one JSON file per variant, keyed by the git trees of the package,
@@ -39,6 +42,15 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ("twg_3_3_3_2_hiii3yo", "twg_3_3_3_5_hiii6yo", "twg_3_3_3_6_sid2s")
 STEPS = (2e-4, 1e-4, 5e-5, 2.5e-5)
 DEFAULT_STEP = 5e-5
+#: The study's severest corner (scenarios/paper_doe.yaml run ``a``: A high, B low, C low), at
+#: which the time step is checked again: there a 3yo's sternum reached its deflection limit at
+#: 12.7 m/s, a stop the nominal runs never touch (CHANGELOG, twelfth session).
+CORNER = ("airbag.mass_flow_scale=9.0", "airbag.strap_length_m=0.14",
+          "airbag.fabric_permeability=0.0")
+CORNER_LABEL = "A = 9, B = 0.14 m, C = 0"
+#: Its time steps, finest last: one finer than the nominal axis, as a contact at a limit
+#: converges more slowly with the step.
+CORNER_STEPS = (1e-4, 5e-5, 2.5e-5, 1.25e-5)
 GRIDS = ((3, 4), (6, 8), (10, 13), (12, 16), (14, 18), (20, 26))
 DEFAULT_GRID = (10, 13)
 #: The side-wall spill's own resolution: the spacing of the points along the footprint edge at
@@ -151,6 +163,18 @@ class Axis:
     overrides: Callable[[object], list[str]]
     #: A value as a column label.
     label: Callable[[object], str]
+    #: The design point the axis is run at (``"nominal"``: the scenario's own bag; ``"corner"``:
+    #: with :data:`CORNER`).
+    point: str = "nominal"
+
+    @property
+    def name(self) -> str:
+        """The axis's key with its design point where that is not the nominal one."""
+        return self.key if self.point == "nominal" else f"{self.key}@{self.point}"
+
+
+def _lower_first(text: str) -> str:
+    return text[:1].lower() + text[1:]
 
 
 def _grid_name(g: tuple[int, int]) -> str:
@@ -176,19 +200,32 @@ AXES = (
     Axis("mesh", "Occupant flesh meshes (scale on the SDF's hydroelastic resolution hints, "
          f"finest × {MESH_SCALES[-1]:g})", MESH_SCALES, DEFAULT_MESH_SCALE,
          lambda v: [f"occupant.mesh_resolution_scale={v}"], lambda v: f"× {v:g}"),
+    Axis("dt", f"Time step at the study's run `a` ({CORNER_LABEL}; "
+         f"{_grid_name(DEFAULT_GRID)} panels; finest "
+         f"{CORNER_STEPS[-1]:g} s)", CORNER_STEPS, DEFAULT_STEP,
+         lambda v: [f"plant.time_step={v}"], lambda v: f"{v:g} s", point="corner"),
 )
 DEFAULTS = {axis.key: axis.default for axis in AXES}
+#: design point → its scenario overrides.
+POINTS = {"nominal": (), "corner": CORNER}
+
+
+def overrides(settings: dict, extra: tuple[str, ...] = ()) -> list[str]:
+    """The scenario overrides of one variant: its design point's, each setting's, then
+    ``extra``."""
+    axes = {axis.key: axis for axis in AXES if axis.point == "nominal"}
+    return [*POINTS[settings["point"]],
+            *(o for key, axis in axes.items() for o in axis.overrides(settings[key])), *extra]
 
 
 def run(config: str, settings: dict, extra: tuple[str, ...] = ()) -> dict:
-    """Metrics of one variant (``settings``: a value per :data:`AXES` key; ``extra``: further
-    scenario overrides)."""
+    """Metrics of one variant (``settings``: a value per :data:`AXES` key and its design
+    ``point``; ``extra``: further scenario overrides)."""
     from oopdrake.scenario import load_scenario
     from oopdrake.simulate import run_scenario
 
-    overrides = [o for axis in AXES for o in axis.overrides(settings[axis.key])]
     result = run_scenario(load_scenario(ROOT / "scenarios" / f"{config}.yaml",
-                                        [*overrides, *extra]))
+                                        overrides(settings, extra)))
     return {"config": config, **settings, "status": result.status, **result.metrics}
 
 
@@ -229,11 +266,19 @@ def _code_key() -> str:
 
 
 def variants() -> list[dict]:
-    """The settings to run per config: the defaults, then each axis's other values."""
-    out = [dict(DEFAULTS)]
+    """The settings to run per config: the defaults at each design point, then each axis's
+    other values at its point."""
+    out = [{**DEFAULTS, "point": point} for point in POINTS]
     for axis in AXES:
-        out += [{**DEFAULTS, axis.key: v} for v in axis.values if v != axis.default]
+        out += [{**DEFAULTS, axis.key: v, "point": axis.point}
+                for v in axis.values if v != axis.default]
     return out
+
+
+def along(rows: list[dict], axis: Axis) -> list[dict]:
+    """The rows of one axis: at its design point, every other setting at its default."""
+    return [r for r in rows if r["point"] == axis.point
+            and all(r[k] == v for k, v in DEFAULTS.items() if k != axis.key)]
 
 
 def cost(settings: dict) -> float:
@@ -329,7 +374,8 @@ def main() -> int:
              "Produced by `python tools/convergence.py`. Each table gives the relative change "
              "of every metric against the finest setting, and for the default the change in "
              "percentage points of the metric's IARV. Default: "
-             + ", ".join(f"{a.title.split(' (')[0].lower()} {a.label(a.default)}" for a in AXES)
+             + ", ".join(f"{a.title.split(' (')[0].lower()} {a.label(a.default)}"
+                         for a in AXES if a.point == "nominal")
              + ". Tolerance of the "
              "default: 5 %, HIC 10 %. At 2e-4 s the channels are sampled at 5 kHz, below the "
              "10 kHz that CFC 1000 needs, so the injury criteria are refused (n/a). A column "
@@ -338,28 +384,30 @@ def main() -> int:
              "pressure asks."
              + (f" Every variant with {', '.join(f'`{e}`' for e in extra)}." if extra else ""),
              ""]
-    failing: dict[str, list[str]] = {axis.key: [] for axis in AXES}
+    failing: dict[str, list[str]] = {axis.name: [] for axis in AXES}
     worst: dict[str, float] = {}
     for config in CONFIGS:
         mine = [r for r in rows if r["config"] == config]
-        default = next(r for r in mine if all(r[k] == v for k, v in DEFAULTS.items()))
         lines += [f"## {config}", ""]
         for axis in AXES:
-            others = {k: v for k, v in DEFAULTS.items() if k != axis.key}
-            along = [r for r in mine if all(r[k] == v for k, v in others.items())]
-            rows_axis, out, points = compare(along, lambda r, a=axis: r[a.key] == a.values[-1],
-                                            lambda r, a=axis: a.values.index(r[a.key]),
-                                            lambda r, a=axis: a.label(r[a.key]), default)
-            failing[axis.key] += [
+            rows_of = along(mine, axis)
+            default = next(r for r in rows_of if r[axis.key] == axis.default)
+            rows_axis, out, points = compare(rows_of,
+                                             lambda r, a=axis: r[a.key] == a.values[-1],
+                                             lambda r, a=axis: a.values.index(r[a.key]),
+                                             lambda r, a=axis: a.label(r[a.key]), default)
+            failing[axis.name] += [
                 f"{config} {m} {percent(c)}"
                 + ("" if math.isnan(pt) else f" ({pt:.2f} points of its IARV)")
                 for m, c, pt in out]
             if axis.key == "panels":
                 worst[config] = points
             lines += [f"{axis.title}:", "", *rows_axis, ""]
-        walls = ", ".join(" ".join(a.label(r[a.key]) for a in AXES)
+        walls = ", ".join(" ".join(a.label(r[a.key]) for a in AXES if a.point == "nominal")
+                          + ("" if r["point"] == "nominal" else f" {r['point']}")
                           + f": {r['wall_time_s']:.1f} s" for r in mine)
-        lines += [f"Wall times ({', '.join(a.key for a in AXES)}): {walls}.", ""]
+        keys = ", ".join(a.key for a in AXES if a.point == "nominal")
+        lines += [f"Wall times ({keys}): {walls}.", ""]
     if not extra:
         lines += [PANEL_GRID_NOTE, ""]
     def verdict(key: str) -> str:
@@ -369,8 +417,8 @@ def main() -> int:
     for axis in AXES:
         if axis.key == "panels":
             continue
-        lines.append(f"Default {axis.title.split(' (')[0].lower()} within tolerance of the "
-                     f"finest: {verdict(axis.key)}.")
+        lines.append(f"Default {_lower_first(axis.title.split(' (')[0])} within tolerance of "
+                     f"the finest: {verdict(axis.name)}.")
     lines.append(f"Default panel grid within tolerance of the finest: {verdict('panels')}. "
                  "Largest change of a metric with an IARV, in points of the IARV: "
                  + ", ".join(f"{c} {p:.2f}" for c, p in worst.items()) + ".")
