@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ContactResults, ExternallyAppliedSpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
+from oopdrake.bag.panel_contacts import Patches
 from oopdrake.occupant.dummies.regions import REGIONS
 from oopdrake.scenario import load_scenario
 from oopdrake.simulate import build_diagram
@@ -38,7 +39,7 @@ def test_the_lobes_push_counts_in_the_region_of_the_body_it_pushes():
               _push(rib, 15.0 * axis, np.zeros(3)),
               _push(abdomen, 40.0 * axis, np.zeros(3)),
               _push(plant.world_body(), 500.0 * axis, np.zeros(3))]
-    sensor.GetInputPort("contact_results").FixValue(context, ContactResults())
+    sensor.GetInputPort("panel_contacts").FixValue(context, Patches())
     sensor.GetInputPort("lobe_forces").FixValue(context, pushes)
     loads = sensor.GetOutputPort("loads_n").Eval(context)
     expected = np.zeros(len(REGIONS))

@@ -53,6 +53,7 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS
+from oopdrake.bag.panel_contacts import Patches
 from oopdrake.bag.spill import (
     EDGE_SAMPLE_SPACING_M,
     HOLD_GATE_M,
@@ -278,10 +279,11 @@ class BagGeometry(LeafSystem):
     """Panel state (q, v) and side-wall lobes → bag volume, dV/dt, the fabric that can leak.
 
     Inputs: ``panel_state`` (2n: travels m, velocities m/s), ``spill_state`` (the lobes of
-    :class:`oopdrake.bag.spill.SideWallSpill`), optional ``contact_results``, optional
-    ``spill_section`` and ``spill_section_rate_m2_per_s`` (the lobes' sections and their
-    rates from the bodies' motion, :class:`oopdrake.bag.spill.SideWallSpill`; without them
-    every lobe is its face edge's stadium).
+    :class:`oopdrake.bag.spill.SideWallSpill`), optional ``panel_contacts`` (the panels'
+    patches, :class:`oopdrake.bag.panel_contacts.PanelContacts`), optional ``spill_section``
+    and ``spill_section_rate_m2_per_s`` (the lobes' sections and their rates from the bodies'
+    motion, :class:`oopdrake.bag.spill.SideWallSpill`; without them every lobe is its face
+    edge's stadium).
     Outputs: ``volume_m3`` and ``dvdt_m3_per_s`` (panel columns plus lobes),
     ``leak_area_m2``, ``blocked_per_panel_m2`` (n), and ``log`` =
     [V, dV/dt, fabric area, blocked area, mean travel, max travel, unfolded fraction,
@@ -305,12 +307,10 @@ class BagGeometry(LeafSystem):
         self._spill = handles.spill
         n = handles.layout.n_panels
         self._n = n
-        self._panel_of_geometry = {gid: i for i, gid in enumerate(handles.geometry_ids)}
-        self._panel_of_body = {j.child_body().index(): i for i, j in enumerate(handles.joints)}
         self._state = self.DeclareVectorInputPort("panel_state", 2 * n)
         self._lobes = self.DeclareVectorInputPort("spill_state", handles.spill.state_size)
-        self._contact = self.DeclareAbstractInputPort("contact_results",
-                                                      AbstractValue.Make(_empty_contacts()))
+        self._contact = self.DeclareAbstractInputPort("panel_contacts",
+                                                      AbstractValue.Make(Patches()))
         # Optional: the lobes' sections and their rates (SideWallSpill); without them every
         # lobe is its face edge's stadium.
         self._section = self.DeclareVectorInputPort("spill_section",
@@ -353,22 +353,13 @@ class BagGeometry(LeafSystem):
         blocked[:] = 0.0
         if not self._contact.HasValue(context):
             return
-        results = self._contact.Eval(context)
-        count = results.num_hydroelastic_contacts()
-        lookup = self._panel_of_geometry
-        for k in range(count):
-            surface = results.hydroelastic_contact_info(k).contact_surface()
-            panel = lookup.get(surface.id_M(), lookup.get(surface.id_N()))
-            if panel is not None:
-                blocked[panel] += surface.total_area()
+        patches = self._contact.Eval(context)
+        for panel, area in zip(patches.panel, patches.area_m2, strict=True):
+            blocked[panel] += area
         # A rigid panel on a rigid obstacle falls back to point contact, which has no patch:
         # the panel face is pressed flat against it, so count the whole face as blocked.
-        bodies = self._panel_of_body
-        for k in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(k)
-            panel = bodies.get(info.bodyA_index(), bodies.get(info.bodyB_index()))
-            if panel is not None:
-                blocked[panel] = self._layout.panel_area_m2
+        for panel in patches.point_panels:
+            blocked[panel] = self._layout.panel_area_m2
 
     def _blocked_area_m2(self, context: Context) -> float:
         """Blocked fabric of the whole face (m²): each panel's patch, at most its face."""
@@ -435,12 +426,6 @@ class BagGeometry(LeafSystem):
             lobe_volume, self._spill.contact_area_m2(self._lobes.Eval(context), q,
                                                      self._section_of(context)),
         ])
-
-
-def _empty_contacts():
-    from pydrake.multibody.plant import ContactResults
-
-    return ContactResults()
 
 
 @dataclass(frozen=True)

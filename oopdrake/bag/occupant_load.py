@@ -4,22 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import (
-    ContactResults,
-    ExternallyAppliedSpatialForce,
-    MultibodyPlant,
-)
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
 from oopdrake.bag.membrane import BagHandles
+from oopdrake.bag.panel_contacts import Patches
 from oopdrake.occupant.dummies.regions import REGIONS, body_region
 
 
 class BagLoadOnOccupant(LeafSystem):
-    """Contact results and lobe forces → the bag's force on each occupant region along the
-    deployment axis.
+    """The panels' patches and the lobe forces → the bag's force on each occupant region along
+    the deployment axis.
 
-    Inputs: ``contact_results``, optional ``lobe_forces`` (the side-wall lobes' push,
+    Inputs: ``panel_contacts`` (:class:`oopdrake.bag.panel_contacts.PanelContacts`), optional
+    ``lobe_forces`` (the side-wall lobes' push,
     :class:`oopdrake.bag.spill.SideWallSpill`). Output: ``loads_n`` (one entry per region of
     :data:`oopdrake.occupant.dummies.regions.REGIONS`, N, positive when the bag pushes the
     occupant away from the module), summed over the hydroelastic patches between a panel and
@@ -32,7 +30,6 @@ class BagLoadOnOccupant(LeafSystem):
                  deployment_axis_W: np.ndarray) -> None:
         super().__init__()
         self._axis = np.array(deployment_axis_W, dtype=float)  # copy: may view a temporary
-        self._panels = set(handles.geometry_ids)
         self._region_of: dict = {}
         self._region_of_body: dict[int, int] = {}
         for index in plant.GetBodyIndices(occupant_instance):
@@ -41,8 +38,8 @@ class BagLoadOnOccupant(LeafSystem):
             self._region_of_body[int(index)] = slot
             for gid in plant.GetCollisionGeometriesForBody(body):
                 self._region_of[gid] = slot
-        self._contact = self.DeclareAbstractInputPort("contact_results",
-                                                      AbstractValue.Make(ContactResults()))
+        self._contact = self.DeclareAbstractInputPort("panel_contacts",
+                                                      AbstractValue.Make(Patches()))
         self._lobes = self.DeclareAbstractInputPort(
             "lobe_forces", AbstractValue.Make([ExternallyAppliedSpatialForce()]))
         self.DeclareVectorOutputPort("loads_n", len(REGIONS), self._calc)
@@ -50,19 +47,12 @@ class BagLoadOnOccupant(LeafSystem):
     def _calc(self, context: Context, output) -> None:
         loads = np.zeros(len(REGIONS))
         if self._contact.HasValue(context):
-            results = self._contact.Eval(context)
-            panels, region_of = self._panels, self._region_of
-            for k in range(results.num_hydroelastic_contacts()):
-                info = results.hydroelastic_contact_info(k)
-                surface = info.contact_surface()
-                m, n = surface.id_M(), surface.id_N()
-                if m in panels and n in region_of:
-                    slot, sign = region_of[n], -1.0  # F_Ac_W acts on M's body
-                elif n in panels and m in region_of:
-                    slot, sign = region_of[m], 1.0
-                else:
-                    continue
-                loads[slot] += sign * float(info.F_Ac_W().translational() @ self._axis)
+            patches = self._contact.Eval(context)
+            region_of, axis = self._region_of, self._axis
+            for other, force in zip(patches.other, patches.force_on_panel_W, strict=True):
+                slot = region_of.get(other)
+                if slot is not None:  # the panel pushes the occupant with −force
+                    loads[slot] -= float(force @ axis)
         if self._lobes.HasValue(context):
             for force in self._lobes.Eval(context):
                 slot = self._region_of_body.get(int(force.body_index))

@@ -69,6 +69,7 @@ from oopdrake.bag.layout import BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS, Obstacle, sections
 from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
 from oopdrake.errors import UserError
+from oopdrake.vector import cross3
 
 #: Default spacing of the points along the footprint edge at which the spill tests whether an
 #: obstacle holds the edge, m (numerical choice: 2 mm, a tenth of the smallest body radius the
@@ -140,8 +141,10 @@ def rays_in_obstacle_frames(query: QueryObject, starts_W: np.ndarray, ends_W: np
     for k, prim in enumerate(prims):
         X_WG = query.GetPoseInWorld(prim[0])
         p_WG = X_WG.translation()
-        if cull and np.linalg.norm(p_WG - np.clip(p_WG, lo, hi)) > prim[3]:
-            continue
+        if cull:  # |p − clip(p, lo, hi)|, as np.linalg.norm and np.clip compute it
+            gap = p_WG - np.minimum(np.maximum(p_WG, lo), hi)
+            if math.sqrt(gap.dot(gap)) > prim[3]:
+                continue
         R = X_WG.rotation().matrix()
         yield k, (starts_W - p_WG[None, :]) @ R, R.T @ axis_W  # rows: R_GW·(p − p_WG)
 
@@ -157,7 +160,7 @@ def forces_on_bodies(body_index: dict, bodies: np.ndarray, points_W: np.ndarray,
         force = ExternallyAppliedSpatialForce()
         force.body_index = body_index[int(i)]
         force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(np.cross(r, forces_W[sel]).sum(axis=0),
+        force.F_Bq_W = SpatialForce(cross3(r, forces_W[sel]).sum(axis=0),
                                     forces_W[sel].sum(axis=0))
         out.append(force)
     return out
@@ -557,7 +560,7 @@ class SideWallSpill(LeafSystem):
             sel = sec.load_body == i
             V = vels[int(i)]
             r = sec.load_at_W[sel] - poses[int(i)].translation()[None, :]
-            out[sel] = V.translational()[None, :] + np.cross(V.rotational()[None, :], r)
+            out[sel] = V.translational()[None, :] + cross3(V.rotational()[None, :], r)
         return out
 
     def _calc_section_rate(self, context: Context, output) -> None:

@@ -28,6 +28,7 @@ from oopdrake.bag.membrane import (
     add_bag,
 )
 from oopdrake.bag.occupant_load import BagLoadOnOccupant
+from oopdrake.bag.panel_contacts import PanelContacts
 from oopdrake.bag.spill import SideWallSpill
 from oopdrake.gas import thermo
 from oopdrake.gas.airbag import AirbagGas
@@ -89,6 +90,7 @@ class AirbagSystems:
     geometry: BagGeometry
     load: MembraneLoad
     spill: SideWallSpill
+    contacts: PanelContacts
     X_WM: RigidTransform
 
     @property
@@ -99,7 +101,8 @@ class AirbagSystems:
 
 def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHandles, mount,
                        scenario: Scenario) -> AirbagSystems:
-    """Add and wire the gas, geometry, spill and membrane-load systems (after Finalize)."""
+    """Add and wire the gas, geometry, spill, panel-contact and membrane-load systems (after
+    Finalize)."""
     layout = bag.layout
     step_s = plant.time_step()
     X_WM = plant.CalcRelativeTransform(plant.CreateDefaultContext(), plant.world_frame(),
@@ -109,6 +112,8 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
         layout.volume_m3(np.full(layout.n_panels, layout.initial_depth_m)), step_s))
     p_amb = gas.model.p.ambient_pressure_pa
     geometry = builder.AddNamedSystem("bag_geometry", BagGeometry(bag))
+    contacts = builder.AddNamedSystem("panel_contacts", PanelContacts(
+        bag.geometry_ids, [joint.child_body().index() for joint in bag.joints]))
     load = builder.AddNamedSystem("membrane_load", MembraneLoad(plant, bag, p_amb))
     mount_ids = plant.GetCollisionGeometriesForBody(mount.body())
     inspector = scene_graph.model_inspector()
@@ -137,7 +142,8 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     # Plant and spill → geometry → gas: volume, its rate and the leaking fabric.
     builder.Connect(panel_state, geometry.GetInputPort("panel_state"))
     builder.Connect(plant.get_contact_results_output_port(),
-                    geometry.GetInputPort("contact_results"))
+                    contacts.GetInputPort("contact_results"))
+    builder.Connect(contacts.GetOutputPort("patches"), geometry.GetInputPort("panel_contacts"))
     for target in (geometry, load):
         builder.Connect(spill.GetOutputPort("state"), target.GetInputPort("spill_state"))
         builder.Connect(spill.GetOutputPort("section"), target.GetInputPort("spill_section"))
@@ -150,7 +156,7 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     builder.Connect(panel_state, load.GetInputPort("panel_state"))
     builder.Connect(load.GetOutputPort("panel_forces_n"),
                     plant.get_actuation_input_port(bag.model_instance))
-    return AirbagSystems(gas, geometry, load, spill, X_WM)
+    return AirbagSystems(gas, geometry, load, spill, contacts, X_WM)
 
 
 def add_bag_load_on_occupant(builder: DiagramBuilder, plant, bag: BagHandles,
@@ -159,8 +165,8 @@ def add_bag_load_on_occupant(builder: DiagramBuilder, plant, bag: BagHandles,
     push."""
     sensor = builder.AddNamedSystem("bag_load_on_occupant", BagLoadOnOccupant(
         plant, bag, occupant_instance, airbag.axis_W))
-    builder.Connect(plant.get_contact_results_output_port(),
-                    sensor.GetInputPort("contact_results"))
+    builder.Connect(airbag.contacts.GetOutputPort("patches"),
+                    sensor.GetInputPort("panel_contacts"))
     builder.Connect(airbag.spill.GetOutputPort("lobe_forces"),
                     sensor.GetInputPort("lobe_forces"))
     return sensor

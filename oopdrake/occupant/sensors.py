@@ -40,6 +40,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from oopdrake.injury.constants import STANDARD_GRAVITY_MPS2 as G_MPS2
 from oopdrake.occupant.dummies import DummySpec
+from oopdrake.vector import cross3
 
 #: Rotation from a Drake link frame (x fwd, y left, z up) to SAE J211 axes (x fwd, y right, z down).
 _J211 = np.array([1.0, -1.0, -1.0])
@@ -105,7 +106,7 @@ class DummySensorSystem(LeafSystem):
         if self._p_BoCg_B.any():
             w_W = self._vels.Eval(context)[h].rotational()
             r_W = R_WB @ self._p_BoCg_B
-            a_W = a_W + np.cross(A.rotational(), r_W) + np.cross(w_W, np.cross(w_W, r_W))
+            a_W = a_W + cross3(A.rotational(), r_W) + cross3(w_W, cross3(w_W, r_W))
         out[0:3] = _J211 * (R_WB.T @ a_W) / G_MPS2
         forces = self._forces.Eval(context)
         F = forces[self._upper]
