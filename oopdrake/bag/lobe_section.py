@@ -41,6 +41,7 @@ shape parameters.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -109,6 +110,13 @@ def nodes(points: int) -> tuple[np.ndarray, np.ndarray]:
     """Quadrature on a piece mapped to [0, 1]: Gauss–Legendre in a cosine map, which crowds
     the points to both ends (where a round body's depth has a square-root slope at its
     outline), the weights scaled to sum to 1 (a constant is integrated exactly)."""
+    xi, w = _nodes(points)
+    return xi.copy(), w.copy()
+
+
+@functools.cache
+def _nodes(points: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`nodes`, computed once per point count (numpy's leggauss is slow)."""
     xi, wg = np.polynomial.legendre.leggauss(points)
     theta = 0.5 * math.pi * (xi + 1.0)
     mapped = wg * np.sin(theta)

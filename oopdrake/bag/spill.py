@@ -49,7 +49,7 @@ bodies' motion as well as the panels'. The lobe's moving fabric is its side-wall
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -193,6 +193,10 @@ class SpillGeometry:
     #: study's reading, docs/study.md §4: the strap length is the bag's depth, so a longer
     #: strap is also a higher wall). Never below the strap length.
     side_wall_m: float | None = None
+    #: The last result of each pure per-step function with its input's bytes (the lobes'
+    #: g(q), g'(q), r(q) and weights are asked for 7–18 times a step on one panel state).
+    _last: dict = field(default_factory=dict, init=False, repr=False, compare=False,
+                        hash=False)
 
     def __post_init__(self) -> None:
         if self.side_wall_m is not None and not self.side_wall_m >= self.strap_length_m:
@@ -259,11 +263,25 @@ class SpillGeometry:
         """Whether each edge sample point has been held back by an obstacle (S, bool)."""
         return state[3 * self.n:] > 0.5
 
+    def _reuse(self, name: str, of: np.ndarray, compute):
+        """``compute()``, or its last value while ``of`` is bit-for-bit the same (read-only:
+        shared by every caller)."""
+        key = np.ascontiguousarray(of).tobytes()
+        last = self._last.get(name)
+        if last is not None and last[0] == key:
+            return last[1]
+        value = compute()
+        for array in value if isinstance(value, tuple) else (value,):
+            array.flags.writeable = False
+        self._last[name] = (key, value)
+        return value
+
     def _g(self, q_m: np.ndarray) -> np.ndarray:
-        return lobe_area_m2_per_m(q_m[self.panel], self.wall_m)
+        return self._reuse("g", q_m, lambda: lobe_area_m2_per_m(q_m[self.panel], self.wall_m))
 
     def _dg(self, q_m: np.ndarray) -> np.ndarray:
-        return lobe_contact_width_m(q_m[self.panel], self.wall_m)
+        return self._reuse("dg", q_m,
+                           lambda: lobe_contact_width_m(q_m[self.panel], self.wall_m))
 
     @property
     def q_star_m(self) -> float:
@@ -277,11 +295,13 @@ class SpillGeometry:
     def _shut(self, q_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per segment r(q) = g(q)/g(min(q, q*)) and dr/dq (1/m): past q* the edge panel
         draws its lobe shut, g falling to 0 at q = L, whatever the obstacles."""
-        q = q_m[self.panel]
-        g_star = lobe_area_m2_per_m(np.array([self.q_star_m]), self.wall_m)[0]
-        past = q > self.q_star_m
-        r = np.where(past, self._g(q_m) / g_star, 1.0)
-        return r, np.where(past, self._dg(q_m) / g_star, 0.0)
+        def compute() -> tuple[np.ndarray, np.ndarray]:
+            q = q_m[self.panel]
+            g_star = lobe_area_m2_per_m(np.array([self.q_star_m]), self.wall_m)[0]
+            past = q > self.q_star_m
+            r = np.where(past, self._g(q_m) / g_star, 1.0)
+            return r, np.where(past, self._dg(q_m) / g_star, 0.0)
+        return self._reuse("shut", q_m, compute)
 
     def free_section(self, q_m: np.ndarray) -> np.ndarray:
         """The section input of a spill with no obstacle in front of any edge point
@@ -293,9 +313,12 @@ class SpillGeometry:
 
     def weights(self, state: np.ndarray) -> np.ndarray:
         """Each edge point's share of its segment's lobe: 1/n_held where held, else 0."""
-        held = self.held(state)
-        n_held = np.bincount(self.sample_segment, weights=held.astype(float), minlength=self.n)
-        return np.where(held, 1.0 / np.maximum(n_held[self.sample_segment], 1.0), 0.0)
+        def compute() -> np.ndarray:
+            held = self.held(state)
+            n_held = np.bincount(self.sample_segment, weights=held.astype(float),
+                                 minlength=self.n)
+            return np.where(held, 1.0 / np.maximum(n_held[self.sample_segment], 1.0), 0.0)
+        return self._reuse("weights", state, compute)
 
     def point_coefficients_m(self, state: np.ndarray, q_m: np.ndarray) -> np.ndarray:
         """∂V/∂S_k of each edge point (S), m: l·φ·(1/n_held)·r(q) of its segment; times the
