@@ -13,9 +13,12 @@ Prints (or, with --json, one JSON object with these keys):
 * ``real_time_factor``: {scenario: simulated seconds / wall seconds}, one process, whole run
   (build, simulate, criteria).
 * ``overhead_ratio``: wall time of the full diagram divided by the same plant (same bodies,
-  contact geometry, time step and step count) stepped without the gas, geometry,
-  membrane-load, sensor and logger systems; the panels get the full run's panel forces as a
-  trajectory into their actuators, so the bag deploys and touches the dummy the same way.
+  contact geometry, time step and step count) stepped without our Python systems (gas,
+  geometry, spill, membrane load, end stops, sensors) and the loggers; it is fed, step by
+  step, what those systems gave the full run's plant (the panels' actuation, and the lobes'
+  push and the end stops as one generalized force), so it retraces the full run
+  (``replay_max_position_diff`` in ``overhead_detail_s``: the largest gap of a generalized
+  position at the end).
 * ``speedup_2_workers``, ``study_wall_s``: a DoE batch with 1 and 2 workers (the 24-run study,
   scenarios/paper_doe.yaml; skipped with --skip-study).
 * ``peak_rss_mb``: largest resident set of a worker process (MB).
@@ -115,13 +118,69 @@ def speedup_vs_reference(config: str) -> dict[str, float]:
             "speedup": reference_s / default_s, "max_rel_change": change}
 
 
+def _record_plant_inputs(config: str):
+    """Run ``config``'s full diagram once, untimed, and keep what its own systems fed the plant
+    before every step: the panel actuation (the membrane load) and the generalized force of
+    everything else (the side-wall lobes' push on the occupant, J^T·F, plus the joint end
+    stops). Returns the sample times, both arrays (one row per sample) and the final
+    generalized positions."""
+    import numpy as np
+    from pydrake.multibody.tree import MultibodyForces
+    from pydrake.systems.framework import EventStatus
+
+    from oopdrake.scenario import load_scenario
+    from oopdrake.simulate import (
+        add_monitor,
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
+
+    path, overrides = SCENARIOS[config]
+    scenario = load_scenario(ROOT / path, overrides)
+    built = build_diagram(scenario)
+    plant, bag = built.plant, built.bag
+    simulator = new_simulator(built)
+    spatial = plant.get_applied_spatial_force_input_port()
+    generalized = plant.get_applied_generalized_force_input_port()
+    actuation = plant.get_actuation_input_port(bag.model_instance)
+    world = plant.world_frame()
+    samples: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def record(root_context):
+        context = plant.GetMyContextFromRoot(root_context)
+        forces = MultibodyForces(plant)
+        if generalized.HasValue(context):
+            forces.mutable_generalized_forces()[:] = generalized.Eval(context)
+        if spatial.HasValue(context):
+            for force in spatial.Eval(context):
+                body = plant.get_body(force.body_index)
+                R_WB = plant.EvalBodyPoseInWorld(context, body).rotation()
+                body.AddInForce(context, R_WB @ force.p_BoBq_B, force.F_Bq_W, world, forces)
+        samples[root_context.get_time()] = (actuation.Eval(context).copy(),
+                                            plant.CalcGeneralizedForces(context, forces))
+        return EventStatus.Succeeded()
+
+    add_monitor(simulator, record)
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, plant, bag, scenario.airbag.fire_time_s,
+                              scenario.duration_s)
+    times = np.array(sorted(samples))
+    q_end = plant.GetPositions(plant.GetMyContextFromRoot(simulator.get_context()))
+    return (times, np.array([samples[t][0] for t in times]),
+            np.array([samples[t][1] for t in times]), q_end)
+
+
 def overhead_ratio(config: str) -> dict[str, float]:
     """Full diagram of ``config`` vs the bare plant with the same bodies, contact and loading.
 
-    The bare plant gets the panel forces of the full run (pressure × area + straps,
-    recomputed from its logged channels) as a zero-order-hold trajectory into their actuators
-    (a C++ TrajectorySource): the same deployment and contact, without the Python gas,
-    geometry, membrane-load and sensor systems and the loggers.
+    The bare plant (with its scene graph) gets, step by step, what the full run's systems fed
+    it (:func:`_record_plant_inputs`): the panels' actuation and the generalized force of the
+    lobes and the end stops, as zero-order-hold trajectories (C++ TrajectorySources). So it
+    takes the same steps through the same contacts, without the Python gas, geometry,
+    membrane-load, spill, end-stop and sensor systems and the loggers.
+    ``replay_max_position_diff`` is the largest difference of a generalized position at the
+    end between the two (m or rad; round-off of J^T·F against the plant's own sum).
     """
     import numpy as np
     from pydrake.systems.analysis import Simulator
@@ -134,10 +193,12 @@ def overhead_ratio(config: str) -> dict[str, float]:
         add_models,
         advance_folded_then_fired,
         build_diagram,
-        collect_channels,
         new_simulator,
     )
 
+    # The recording run first: it also pays the first-call costs (numba's cache, imports) that
+    # neither timed run should.
+    times, actuation, generalized, q_full = _record_plant_inputs(config)
     path, overrides = SCENARIOS[config]
     scenario = load_scenario(ROOT / path, overrides)
     built = build_diagram(scenario)
@@ -147,23 +208,22 @@ def overhead_ratio(config: str) -> dict[str, float]:
     start = time.perf_counter()
     advance_folded_then_fired(simulator, built.plant, built.bag, fire, end)
     full = time.perf_counter() - start
-    channels = collect_channels(built, simulator.get_context())
-    load = built.airbag.load
-    n = built.bag.layout.n_panels
-    q = channels[[f"panel_{i}_travel_m" for i in range(n)]].to_numpy()
-    v = channels[[f"panel_{i}_velocity_mps" for i in range(n)]].to_numpy()
-    p = channels["bag_pressure_pa"].to_numpy()
-    panel_forces = np.array([load.panel_forces_n(p[k], q[k], v[k]) for k in range(len(p))])
 
     builder = DiagramBuilder()
     models = add_models(builder, scenario)
     plant, bag = models.plant, models.bag
-    forces = panel_forces.T  # one row per panel actuator, one column per sample
-    times = channels["time_s"].to_numpy()
-    source = builder.AddSystem(TrajectorySource(
-        PiecewisePolynomial.ZeroOrderHold(np.append(times, times[-1] + 1.0),
-                                          np.hstack([forces, forces[:, -1:]]))))
-    builder.Connect(source.get_output_port(), plant.get_actuation_input_port(bag.model_instance))
+    breaks = np.append(times, times[-1] + 1.0)
+
+    def source(values: np.ndarray):
+        """A held trajectory of one row per sample (held past the last)."""
+        columns = values.T
+        return builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
+            breaks, np.hstack([columns, columns[:, -1:]]))))
+
+    builder.Connect(source(actuation).get_output_port(),
+                    plant.get_actuation_input_port(bag.model_instance))
+    builder.Connect(source(generalized).get_output_port(),
+                    plant.get_applied_generalized_force_input_port())
     bare_sim = Simulator(builder.Build())
     if bag.tension_constraints is not None:  # idle, as in the full run at this step
         bag.tension_constraints.set_active(
@@ -172,7 +232,9 @@ def overhead_ratio(config: str) -> dict[str, float]:
     start = time.perf_counter()
     advance_folded_then_fired(bare_sim, plant, bag, fire, end)
     bare = time.perf_counter() - start
-    return {"full_s": full, "bare_plant_s": bare, "ratio": full / bare}
+    q_bare = plant.GetPositions(plant.GetMyContextFromRoot(bare_sim.get_context()))
+    return {"full_s": full, "bare_plant_s": bare, "ratio": full / bare,
+            "replay_max_position_diff": float(np.max(np.abs(q_bare - q_full)))}
 
 
 def study_speedup(design: str | None) -> dict[str, float]:
