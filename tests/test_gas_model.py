@@ -139,3 +139,31 @@ def test_bad_permeability_is_a_user_error(eta):
 def test_bad_vent_is_a_user_error():
     with pytest.raises(UserError, match="discharge_coefficient"):
         Vent(1e-4, 1.5)
+
+
+def test_one_step_is_classic_rk4_of_the_derivatives_to_the_bit():
+    """A step that needs no substep is x + h/6·(k1 + 2k2 + 2k3 + k4) of :meth:`derivatives`
+    evaluated on numpy arrays: the step runs on plain floats for speed, and must give the
+    same bits (the channels of a run are compared bit for bit across such changes)."""
+    air = thermo.Mixture.from_mole_fractions({"N2": 0.79, "O2": 0.21})
+    model = GasModel(_params(MassFlowCurve([0.0, 0.01, 0.03], [0.0, 2.0, 0.5]), initial=air,
+                             eta=0.01, heat_transfer_coefficient_w_per_m2k=30.0))
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(200):
+        x = model.initial_state(2e-3)
+        x[I_MG], x[I_T] = rng.uniform(0.0, 3e-3), rng.uniform(300.0, 800.0)
+        t, h = rng.uniform(0.0, 0.03), 5e-5
+        volume, dvdt, leak = rng.uniform(1e-3, 4e-3), rng.normal() * 0.05, rng.uniform(0, 0.04)
+        if model.substeps(t, x, h, volume, dvdt, leak) != 1:
+            continue
+        f = model.derivatives
+        k1 = f(t, x, volume, dvdt, leak, leak)
+        vh = max(volume + 0.5 * h * dvdt, 1e-12)
+        k2 = f(t + 0.5 * h, x + 0.5 * h * k1, vh, dvdt, leak, leak)
+        k3 = f(t + 0.5 * h, x + 0.5 * h * k2, vh, dvdt, leak, leak)
+        k4 = f(t + h, x + h * k3, max(volume + h * dvdt, 1e-12), dvdt, leak, leak)
+        expected = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        assert model.step(t, x, h, volume, dvdt, leak, leak).tobytes() == expected.tobytes()
+        checked += 1
+    assert checked > 100

@@ -165,6 +165,14 @@ class GasModel:
         leak_area_m2: float, heat_area_m2: float = 0.0,
     ) -> np.ndarray:
         """dx/dt of the full state (see module docstring) at time t."""
+        return np.array(self._rates(t_s, x, volume_m3, dvdt_m3_per_s, leak_area_m2,
+                                    heat_area_m2))
+
+    def _rates(self, t_s: float, x, volume_m3: float, dvdt_m3_per_s: float,
+               leak_area_m2: float, heat_area_m2: float) -> list[float]:
+        """:meth:`derivatives` on a state of plain floats, as a list: the RK4 substeps run on
+        Python floats (the same operations in the same order as on numpy's, so the same bits,
+        without numpy's per-element overhead on a 9-vector)."""
         p_ = self.p
         mg, ma, temp = x[I_MG], x[I_MA], x[I_T]
         m = mg + ma
@@ -182,17 +190,8 @@ class GasModel:
         work_rate = p * dvdt_m3_per_s
         dtemp = (mdot_in * (self._h_in - ug) - mdot_out * r * temp - work_rate - q) / (m * cv)
         h_mix = yg * (ug + self._rg * temp) + ya * (ua + self._ra * temp)
-        dx = np.empty(N_STATE)
-        dx[I_MG] = mdot_in - yg * mdot_out
-        dx[I_MA] = -ya * mdot_out
-        dx[I_T] = dtemp
-        dx[I_MIN] = mdot_in
-        dx[I_MOUT] = mdot_out
-        dx[I_HIN] = mdot_in * self._h_in
-        dx[I_HOUT] = mdot_out * h_mix
-        dx[I_W] = work_rate
-        dx[I_Q] = q
-        return dx
+        return [mdot_in - yg * mdot_out, -ya * mdot_out, dtemp, mdot_in, mdot_out,
+                mdot_in * self._h_in, mdot_out * h_mix, work_rate, q]
 
     #: Largest fraction of the gauge pressure the outflow may remove in one RK4 substep.
     MAX_GAUGE_FRACTION_PER_SUBSTEP = 0.02
@@ -239,27 +238,32 @@ class GasModel:
         moves linearly at dV/dt."""
         n = self.substeps(t_s, x, dt_s, volume_m3, dvdt_m3_per_s, leak_area_m2)
         h = dt_s / n
+        state = [float(v) for v in x]
         for i in range(n):
-            x = self._rk4(t_s + i * h, x, h, volume_m3 + i * h * dvdt_m3_per_s,
-                          dvdt_m3_per_s, leak_area_m2, heat_area_m2)
-        return x
+            state = self._rk4(t_s + i * h, state, h, volume_m3 + i * h * dvdt_m3_per_s,
+                              dvdt_m3_per_s, leak_area_m2, heat_area_m2)
+        return np.array(state)
 
     def _rk4(
-        self, t_s: float, x: np.ndarray, dt_s: float, volume_m3: float, dvdt_m3_per_s: float,
+        self, t_s: float, x: list[float], dt_s: float, volume_m3: float, dvdt_m3_per_s: float,
         leak_area_m2: float, heat_area_m2: float,
-    ) -> np.ndarray:
-        """One classic RK4 step."""
+    ) -> list[float]:
+        """One classic RK4 step on a state of plain floats."""
         v0 = volume_m3
-        f = self.derivatives
+        f = self._rates
+        half = 0.5 * dt_s
         k1 = f(t_s, x, v0, dvdt_m3_per_s, leak_area_m2, heat_area_m2)
         vh = max(v0 + 0.5 * dt_s * dvdt_m3_per_s, 1e-12)
-        k2 = f(t_s + 0.5 * dt_s, x + 0.5 * dt_s * k1, vh, dvdt_m3_per_s, leak_area_m2,
-               heat_area_m2)
-        k3 = f(t_s + 0.5 * dt_s, x + 0.5 * dt_s * k2, vh, dvdt_m3_per_s, leak_area_m2,
-               heat_area_m2)
+        k2 = f(t_s + 0.5 * dt_s, [a + half * k for a, k in zip(x, k1, strict=True)], vh,
+               dvdt_m3_per_s, leak_area_m2, heat_area_m2)
+        k3 = f(t_s + 0.5 * dt_s, [a + half * k for a, k in zip(x, k2, strict=True)], vh,
+               dvdt_m3_per_s, leak_area_m2, heat_area_m2)
         v1 = max(v0 + dt_s * dvdt_m3_per_s, 1e-12)
-        k4 = f(t_s + dt_s, x + dt_s * k3, v1, dvdt_m3_per_s, leak_area_m2, heat_area_m2)
-        return x + (dt_s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        k4 = f(t_s + dt_s, [a + dt_s * k for a, k in zip(x, k3, strict=True)], v1,
+               dvdt_m3_per_s, leak_area_m2, heat_area_m2)
+        sixth = dt_s / 6.0
+        return [a + sixth * (b + 2.0 * c + 2.0 * d + e)
+                for a, b, c, d, e in zip(x, k1, k2, k3, k4, strict=True)]
 
     # --- conservation checks --------------------------------------------------------------
     def mass_balance_error(self, x0: np.ndarray, x: np.ndarray) -> float:
