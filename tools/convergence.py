@@ -141,11 +141,15 @@ PANEL_GRID_NOTE = (
     "SID-IIs' lobes hold 1.66–1.86 L.\n\n"
     "The default step is 5e-5 s. At 1e-4 s the nominal runs are within 5.0 % of 2.5e-5 s "
     "but on the SID-IIs' VC (5.1 %), on HIC (5.4–8.0 %, within its 10 %) and on her neck "
-    "tensions of 0–2 N, and the face tension of"
-    " 1.2 cm panels is capped at 2e-4 s for 5–11 ms (at 1e-4 s it is capped at 272 kPa "
-    "gauge with 18 cm straps and 203 kPa with 14 cm ones; in the study's sealed A = 9, "
-    "B = 0.14 m corner that held the 6yo's face slack for 85 ms). At 5e-5 s the cap is "
-    "above 960 kPa gauge for every strap length of the study.")
+    "tensions of 0–2 N. No step caps the face tension since its part past the explicit "
+    "step's limit pulls through implicit constraints (`oopdrake/bag/tension_constraints.py`;"
+    " when it was capped at 2e-4 s, for 5–11 ms, the 6yo's peak pressure there was 8.8 % "
+    "off, now 0.5 %). At the study's severest corner (run `a`) the default step is within "
+    "5 % of 1.25e-5 s on every metric, the 6yo and the SID-IIs within 0.9 %; the 3yo's "
+    "neck tensions are 4.2 / 4.9 % off and converge slowly (upper neck 642, 666, 683, "
+    "695 N from 1e-4 to 1.25e-5 s: steps of 24, 17, 12 N, about half an order, so the "
+    "limit extrapolates to ~720 N, 8 % above the default's). There the 3yo's sternum meets "
+    "its elastic stop (51.0 mm), which no nominal run reaches (`models/README.md`).")
 
 
 @dataclass(frozen=True)
