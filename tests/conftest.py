@@ -93,6 +93,25 @@ SOFT_BALL_SDF = """<?xml version="1.0"?>
 """
 
 
+def deploy_at_soft_ball(soft_ball: str, watch) -> None:
+    """Deploy scenarios/free_deployment.yaml's bag for 30 ms at the :func:`soft_ball`, with
+    ``watch(built, simulator)``'s monitor run after every step."""
+    from oopdrake.scenario import load_scenario
+    from oopdrake.simulate import (
+        add_monitor,
+        advance_folded_then_fired,
+        build_diagram,
+        new_simulator,
+    )
+
+    scenario = load_scenario("scenarios/free_deployment.yaml", [soft_ball, "duration_s=0.03"])
+    built = build_diagram(scenario)
+    simulator = new_simulator(built)
+    add_monitor(simulator, watch(built, simulator))
+    simulator.Initialize()
+    advance_folded_then_fired(simulator, built.plant, built.bag, 0.0, scenario.duration_s)
+
+
 @pytest.fixture
 def soft_ball(tmp_path) -> str:
     """A ``directives=`` override for scenarios/free_deployment.yaml: the wall and the soft

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import deploy_at_soft_ball
 
 from oopdrake.scenario import load_scenario
 from oopdrake.simulate import run_scenario
@@ -120,42 +121,35 @@ def test_panels_push_a_soft_body_only_along_the_axis_plus_friction(soft_ball):
     soft field, their side walls pushed sideways."""
 
     from oopdrake.bag.membrane import combined_friction
-    from oopdrake.simulate import (
-        add_monitor,
-        advance_folded_then_fired,
-        build_diagram,
-        new_simulator,
-    )
 
-    scenario = load_scenario(FREE, [soft_ball, "duration_s=0.03"])
-    built = build_diagram(scenario)
-    plant, inspector = built.plant, built.scene_graph.model_inspector()
-    panels = {body.index() for body in built.bag.panel_bodies(plant)}
-    simulator = new_simulator(built)
-    plant_context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
     axis = np.array([1.0, 0.0, 0.0])  # the wall's bag deploys along world +x
     worst_excess, peak_axial = [0.0], [0.0]
 
-    def monitor(context):
-        results = plant.get_contact_results_output_port().Eval(plant_context)
-        axial_sum = 0.0
-        for k in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(k)
-            s = info.contact_surface()
-            ids = (s.id_M(), s.id_N())
-            bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index() for g in ids]
-            assert sum(b in panels for b in bodies) == 1  # a panel on the ball
-            mu = combined_friction(inspector, *ids)
-            F = info.F_Ac_W().translational()
-            axial = abs(F @ axis)
-            off = np.linalg.norm(F - (F @ axis) * axis)
-            worst_excess[0] = max(worst_excess[0], off - mu * axial - 1e-9 * (1 + axial))
-            axial_sum += axial
-        peak_axial[0] = max(peak_axial[0], axial_sum)
+    def watch(built, simulator):
+        plant, inspector = built.plant, built.scene_graph.model_inspector()
+        panels = {body.index() for body in built.bag.panel_bodies(plant)}
+        plant_context = plant.GetMyContextFromRoot(simulator.get_context())
 
-    add_monitor(simulator, monitor)
-    simulator.Initialize()
-    advance_folded_then_fired(simulator, plant, built.bag, 0.0, scenario.duration_s)
+        def monitor(context):
+            results = plant.get_contact_results_output_port().Eval(plant_context)
+            axial_sum = 0.0
+            for k in range(results.num_hydroelastic_contacts()):
+                info = results.hydroelastic_contact_info(k)
+                s = info.contact_surface()
+                ids = (s.id_M(), s.id_N())
+                bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()
+                          for g in ids]
+                assert sum(b in panels for b in bodies) == 1  # a panel on the ball
+                mu = combined_friction(inspector, *ids)
+                F = info.F_Ac_W().translational()
+                axial = abs(F @ axis)
+                off = np.linalg.norm(F - (F @ axis) * axis)
+                worst_excess[0] = max(worst_excess[0], off - mu * axial - 1e-9 * (1 + axial))
+                axial_sum += axial
+            peak_axial[0] = max(peak_axial[0], axial_sum)
+        return monitor
+
+    deploy_at_soft_ball(soft_ball, watch)
     assert peak_axial[0] > 200.0  # the bag does press the ball
     assert worst_excess[0] <= 0.0
 

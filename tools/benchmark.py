@@ -118,8 +118,8 @@ def speedup_vs_reference(config: str) -> dict[str, float]:
             "speedup": reference_s / default_s, "max_rel_change": change}
 
 
-def _record_plant_inputs(config: str):
-    """Run ``config``'s full diagram once, untimed, and keep what its own systems fed the plant
+def _record_plant_inputs(scenario):
+    """Run ``scenario``'s full diagram once, untimed, and keep what its own systems fed the plant
     before every step: the panel actuation (the membrane load) and the generalized force of
     everything else (the side-wall lobes' push on the occupant, J^T·F, plus the joint end
     stops). Returns the sample times, both arrays (one row per sample) and the final
@@ -128,7 +128,6 @@ def _record_plant_inputs(config: str):
     from pydrake.multibody.tree import MultibodyForces
     from pydrake.systems.framework import EventStatus
 
-    from oopdrake.scenario import load_scenario
     from oopdrake.simulate import (
         add_monitor,
         advance_folded_then_fired,
@@ -136,8 +135,6 @@ def _record_plant_inputs(config: str):
         new_simulator,
     )
 
-    path, overrides = SCENARIOS[config]
-    scenario = load_scenario(ROOT / path, overrides)
     built = build_diagram(scenario)
     plant, bag = built.plant, built.bag
     simulator = new_simulator(built)
@@ -198,9 +195,9 @@ def overhead_ratio(config: str) -> dict[str, float]:
 
     # The recording run first: it also pays the first-call costs (numba's cache, imports) that
     # neither timed run should.
-    times, actuation, generalized, q_full = _record_plant_inputs(config)
     path, overrides = SCENARIOS[config]
     scenario = load_scenario(ROOT / path, overrides)
+    times, actuation, generalized, q_full = _record_plant_inputs(scenario)
     built = build_diagram(scenario)
     simulator = new_simulator(built)
     simulator.Initialize()

@@ -266,7 +266,7 @@ class SpillGeometry:
     def _reuse(self, name: str, of: np.ndarray, compute):
         """``compute()``, or its last value while ``of`` is bit-for-bit the same (read-only:
         shared by every caller)."""
-        key = np.ascontiguousarray(of).tobytes()
+        key = bitwise_key(of)
         last = self._last.get(name)
         if last is not None and last[0] == key:
             return last[1]

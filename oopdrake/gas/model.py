@@ -253,10 +253,10 @@ class GasModel:
         f = self._rates
         half = 0.5 * dt_s
         k1 = f(t_s, x, v0, dvdt_m3_per_s, leak_area_m2, heat_area_m2)
-        vh = max(v0 + 0.5 * dt_s * dvdt_m3_per_s, 1e-12)
-        k2 = f(t_s + 0.5 * dt_s, [a + half * k for a, k in zip(x, k1, strict=True)], vh,
+        vh = max(v0 + half * dvdt_m3_per_s, 1e-12)
+        k2 = f(t_s + half, [a + half * k for a, k in zip(x, k1, strict=True)], vh,
                dvdt_m3_per_s, leak_area_m2, heat_area_m2)
-        k3 = f(t_s + 0.5 * dt_s, [a + half * k for a, k in zip(x, k2, strict=True)], vh,
+        k3 = f(t_s + half, [a + half * k for a, k in zip(x, k2, strict=True)], vh,
                dvdt_m3_per_s, leak_area_m2, heat_area_m2)
         v1 = max(v0 + dt_s * dvdt_m3_per_s, 1e-12)
         k4 = f(t_s + dt_s, [a + dt_s * k for a, k in zip(x, k3, strict=True)], v1,
