@@ -484,11 +484,20 @@ def test_side_walls_higher_than_the_straps_keep_their_fabric_at_the_strap():
         SpillGeometry.of(layout, 0.25, side_wall_m=0.10)
 
 
+# PLATE, but the plate a free body (at the same pose by default), so that it can be moved.
+FREE_PLATE = ("directives=[{add_directives: {file: package://oopdrake/directives/"
+              "free_deployment.dmd.yaml}}, {add_model: {name: plate, file: "
+              "package://oopdrake/sdf/rigid_plate.sdf, default_free_body_pose: "
+              "{plate: {translation: [0.08, 0, 0.9]}}}}]")
+
+
 def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchanged(monkeypatch):
-    """The sections are kept with the held points, depth caps and obstacle poses they came
-    from: a change of the lobes' opening alone reuses them (no new kernel call, same bits);
-    a change of the panels' travel or of the held points computes them again, bit-for-bit
-    what a fresh system gives for the same state."""
+    """The sections are kept with the held points and the plant state they came from: a
+    change of the lobes' opening alone reuses them (no new kernel call, same bits); a change
+    of the panels' travel, of the held points or of the obstacle's pose alone computes them
+    again, bit-for-bit what a fresh system gives for the same state."""
+    from pydrake.math import RigidTransform
+
     import oopdrake.bag.spill as spill_module
     from oopdrake.simulate import build_diagram
 
@@ -500,13 +509,18 @@ def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchange
         return kernel(*args, **kwargs)
 
     monkeypatch.setattr(spill_module, "sections", counted)
-    scenario = load_scenario(FREE, [PLATE])
+    scenario = load_scenario(FREE, [FREE_PLATE])
 
-    def section_of(built, root, q_m: float, phi: float, held: np.ndarray) -> np.ndarray:
-        """The spill's section output with every panel at ``q_m`` and the given lobe state."""
-        plant_context = built.plant.GetMyMutableContextFromRoot(root)
+    def section_of(built, root, q_m: float, phi: float, held: np.ndarray,
+                   plate_x_m: float = 0.08) -> np.ndarray:
+        """The spill's section output with every panel at ``q_m``, the given lobe state and
+        the plate's face-on centre ``plate_x_m`` out from the wall."""
+        plant = built.plant
+        plant_context = plant.GetMyMutableContextFromRoot(root)
         for joint in built.bag.joints:
             joint.set_translation(plant_context, q_m)
+        plant.SetFreeBodyPose(plant_context, plant.GetBodyByName("plate"),
+                              RigidTransform([plate_x_m, 0.0, 0.9]))
         spill = built.diagram.GetSubsystemByName("side_wall_spill")
         context = spill.GetMyMutableContextFromRoot(root)
         g = spill.geometry
@@ -522,11 +536,69 @@ def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchange
     assert len(calls) == 1
     assert np.array_equal(section_of(built, root, 0.03, 0.8, every), first)
     assert len(calls) == 1
-    for q_m, held in ((0.05, every), (0.05, np.arange(m) % 3 == 0)):
-        again = section_of(built, root, q_m, 0.8, held)
+    before = first
+    # At 7.5 cm of travel the plate 8 cm out is clear of the lobes (their depth cap is
+    # nearer); at 7 cm it is above them.
+    for q_m, held, plate_x_m in ((0.075, every, 0.08), (0.075, every, 0.07),
+                                 (0.075, np.arange(m) % 3 == 0, 0.07)):
+        again = section_of(built, root, q_m, 0.8, held, plate_x_m)
         other = build_diagram(scenario)
-        fresh = section_of(other, other.diagram.CreateDefaultContext(), q_m, 0.8, held)
-        assert np.array_equal(again, fresh) and not np.array_equal(again, first)
+        fresh = section_of(other, other.diagram.CreateDefaultContext(), q_m, 0.8, held,
+                           plate_x_m)
+        assert np.array_equal(again, fresh) and not np.array_equal(again, before)
+        before = again
+    assert len(calls) == 1 + 2 * 3
+
+
+def test_the_spill_reuses_its_section_rate_only_while_the_plant_state_is_unchanged(
+        monkeypatch):
+    """The lobes' section rate is kept with the plant state it came from: asked again on the
+    same state it is not computed again; the plate closing on the lobes twice as fast gives
+    twice the (negative) rate, as a fresh system does."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+
+    from oopdrake.bag.spill import SideWallSpill
+    from oopdrake.simulate import build_diagram
+
+    calls = []
+    velocities = SideWallSpill._load_velocities
+
+    def counted(self, *args):
+        calls.append(1)
+        return velocities(self, *args)
+
+    monkeypatch.setattr(SideWallSpill, "_load_velocities", counted)
+    scenario = load_scenario(FREE, [FREE_PLATE])
+
+    def rate_of(built, root, closing_mps: float) -> np.ndarray:
+        """The section rate with every panel at 7.5 cm, every point held, and the plate at
+        7 cm moving towards the wall at ``closing_mps``."""
+        plant = built.plant
+        plant_context = plant.GetMyMutableContextFromRoot(root)
+        for joint in built.bag.joints:
+            joint.set_translation(plant_context, 0.075)
+        plate = plant.GetBodyByName("plate")
+        plant.SetFreeBodyPose(plant_context, plate, RigidTransform([0.07, 0.0, 0.9]))
+        plant.SetFreeBodySpatialVelocity(plant_context, plate, SpatialVelocity(
+            np.zeros(3), np.array([-closing_mps, 0.0, 0.0])))
+        spill = built.diagram.GetSubsystemByName("side_wall_spill")
+        context = spill.GetMyMutableContextFromRoot(root)
+        g = spill.geometry
+        context.SetDiscreteState(np.concatenate([np.full(g.n, 0.5), np.zeros(g.n),
+                                                 np.ones(g.n), np.ones(g.n_samples)]))
+        return spill.GetOutputPort("section_rate_m2_per_s").Eval(context).copy()
+
+    built = build_diagram(scenario)
+    root = built.diagram.CreateDefaultContext()
+    slow = rate_of(built, root, 1.0)
+    assert len(calls) == 1 and (slow < 0.0).any()
+    assert np.array_equal(rate_of(built, root, 1.0), slow) and len(calls) == 1
+    fast = rate_of(built, root, 2.0)
+    assert len(calls) == 2
+    assert np.allclose(fast, 2.0 * slow, rtol=1e-12, atol=0.0)
+    other = build_diagram(scenario)
+    assert np.array_equal(rate_of(other, other.diagram.CreateDefaultContext(), 2.0), fast)
 
 
 def test_the_bag_geometry_reuses_its_volume_only_while_its_inputs_are_unchanged(monkeypatch):

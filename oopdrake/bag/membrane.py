@@ -54,14 +54,10 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from oopdrake.bag.layout import DEFAULT_FACE_TENSION_RADIUS_M, BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS
 from oopdrake.bag.panel_contacts import Patches
-from oopdrake.bag.spill import (
-    EDGE_SAMPLE_SPACING_M,
-    HOLD_GATE_M,
-    SpillGeometry,
-    bitwise_key,
-)
+from oopdrake.bag.spill import EDGE_SAMPLE_SPACING_M, HOLD_GATE_M, SpillGeometry
 from oopdrake.bag.tension_constraints import TensionConstraints, implicit_tension_supported
 from oopdrake.errors import UserError
+from oopdrake.memo import LastValue, bitwise_key
 
 
 @dataclass(frozen=True)
@@ -340,8 +336,8 @@ class BagGeometry(LeafSystem):
             prerequisites_of_calc=contact)
         self.DeclareVectorOutputPort("log", len(self.LOG_CHANNELS), self._calc_log,
                                      prerequisites_of_calc=both)
-        self._last_volumes: tuple[bytes, tuple[float, float]] | None = None
-        self._last_dvdt: tuple[bytes, float] | None = None
+        self._volumes: LastValue[tuple[float, float]] = LastValue()
+        self._dvdt: LastValue[float] = LastValue()
 
     def _blocked_per_panel_m2(self, context: Context) -> np.ndarray:
         """Contact patch area on each panel face (m²), once per contact result (cached: the
@@ -369,20 +365,17 @@ class BagGeometry(LeafSystem):
     def _volumes_m3(self, context: Context) -> tuple[float, float]:
         """Panel columns plus lobes, and the lobes alone, m³.
 
-        Like the spill's sections (:class:`oopdrake.bag.spill.SideWallSpill`), the volume and
-        its rate are asked for twice a step on the same inputs under different cache tickets
-        (by the loggers at a step's end, by the gas at the next step's start): the last value
-        is kept with its inputs and returned while they are bit-for-bit the same.
+        The volume and its rate are asked for twice a step on the same inputs under different
+        cache tickets (by the loggers at a step's end, by the gas at the next step's start):
+        the last value is kept with its inputs (:mod:`oopdrake.memo`).
         """
         q = self._state.Eval(context)[: self._n]
         lobe_state, section = self._lobes.Eval(context), self._section_of(context)
-        key = bitwise_key(q, lobe_state, section)
-        if self._last_volumes is not None and self._last_volumes[0] == key:
-            return self._last_volumes[1]
-        lobes = self._spill.volume_m3(lobe_state, q, section)
-        result = (self._layout.volume_m3(q) + lobes, lobes)
-        self._last_volumes = (key, result)
-        return result
+
+        def compute() -> tuple[float, float]:
+            lobes = self._spill.volume_m3(lobe_state, q, section)
+            return self._layout.volume_m3(q) + lobes, lobes
+        return self._volumes.get(bitwise_key(q, lobe_state, section), compute)
 
     def _dvdt_m3_per_s(self, context: Context) -> float:
         """Rate of the panel columns plus lobes, m³/s (kept as :meth:`_volumes_m3` is)."""
@@ -391,13 +384,10 @@ class BagGeometry(LeafSystem):
         rate = (self._section_rate.Eval(context) if self._section_rate.HasValue(context)
                 else None)
         lobe_state, section = self._lobes.Eval(context), self._section_of(context)
-        key = bitwise_key(x, lobe_state, section, rate)
-        if self._last_dvdt is not None and self._last_dvdt[0] == key:
-            return self._last_dvdt[1]
-        result = (self._layout.dvdt_m3_per_s(v)
-                  + self._spill.dvdt_m3_per_s(lobe_state, q, v, section, rate))
-        self._last_dvdt = (key, result)
-        return result
+        return self._dvdt.get(
+            bitwise_key(x, lobe_state, section, rate),
+            lambda: (self._layout.dvdt_m3_per_s(v)
+                     + self._spill.dvdt_m3_per_s(lobe_state, q, v, section, rate)))
 
     def _section_of(self, context: Context) -> np.ndarray | None:
         return self._section.Eval(context) if self._section.HasValue(context) else None

@@ -49,6 +49,7 @@ bodies' motion as well as the panels'. The lobe's moving fabric is its side-wall
 from __future__ import annotations
 
 import math
+from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,6 +70,7 @@ from oopdrake.bag.layout import BagLayout
 from oopdrake.bag.lobe_section import SECTION_POINTS, Obstacle, sections
 from oopdrake.bag.raycast import box_hits, capsule_hits, ellipsoid_hits
 from oopdrake.errors import UserError
+from oopdrake.memo import LastValue, bitwise_key
 from oopdrake.vector import cross3
 
 #: Default spacing of the points along the footprint edge at which the spill tests whether an
@@ -195,8 +197,8 @@ class SpillGeometry:
     side_wall_m: float | None = None
     #: The last result of each pure per-step function with its input's bytes (the lobes'
     #: g(q), g'(q), r(q) and weights are asked for 7–18 times a step on one panel state).
-    _last: dict = field(default_factory=dict, init=False, repr=False, compare=False,
-                        hash=False)
+    _last: defaultdict = field(default_factory=lambda: defaultdict(LastValue), init=False,
+                               repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if self.side_wall_m is not None and not self.side_wall_m >= self.strap_length_m:
@@ -266,15 +268,12 @@ class SpillGeometry:
     def _reuse(self, name: str, of: np.ndarray, compute):
         """``compute()``, or its last value while ``of`` is bit-for-bit the same (read-only:
         shared by every caller)."""
-        key = bitwise_key(of)
-        last = self._last.get(name)
-        if last is not None and last[0] == key:
-            return last[1]
-        value = compute()
-        for array in value if isinstance(value, tuple) else (value,):
-            array.flags.writeable = False
-        self._last[name] = (key, value)
-        return value
+        def read_only():
+            value = compute()
+            for array in value if isinstance(value, tuple) else (value,):
+                array.flags.writeable = False
+            return value
+        return self._last[name].get(bitwise_key(of), read_only)
 
     def _g(self, q_m: np.ndarray) -> np.ndarray:
         return self._reuse("g", q_m, lambda: lobe_area_m2_per_m(q_m[self.panel], self.wall_m))
@@ -430,19 +429,13 @@ class SpillGeometry:
                                held.astype(float)])
 
 
-def bitwise_key(*arrays: np.ndarray | None) -> bytes:
-    """The bytes of some input values (None: absent), to tell bit-for-bit equal inputs: a
-    system that is asked twice a step for the same values under different cache tickets keeps
-    its last result with this key (the spill's sections, the bag's volume)."""
-    return b"|".join(b"-" if a is None else np.ascontiguousarray(a).tobytes() for a in arrays)
-
-
 class SideWallSpill(LeafSystem):
     """The lobes' state, advanced once per plant step, and their push on the obstacles (see
     the module docstring).
 
     Inputs: ``pressure_pa`` (absolute), ``panel_state`` (2n), ``geometry_query`` (the scene
-    graph's query object), ``body_poses`` and ``body_spatial_velocities`` (the plant's).
+    graph's query object), ``body_poses``, ``body_spatial_velocities`` and ``plant_state``
+    (the plant's; ``plant_state_size`` long).
     Outputs: ``state`` (per segment the opening φ, its rate 1/s and its cap, then per edge
     point whether it is held: :attr:`SpillGeometry.state_size`), ``section`` (per edge
     point its lobe's section S, ∂S/∂h and flat part on bodies,
@@ -463,7 +456,7 @@ class SideWallSpill(LeafSystem):
 
     def __init__(self, geometry: SpillGeometry, X_WM: RigidTransform, ignored_geometry_ids,
                  ambient_pressure_pa: float, period_s: float, obstacles: dict,
-                 body_of_geometry: dict, gate_m: float = HOLD_GATE_M,
+                 body_of_geometry: dict, plant_state_size: int, gate_m: float = HOLD_GATE_M,
                  section_points: int = SECTION_POINTS) -> None:
         super().__init__()
         self.geometry = geometry
@@ -486,8 +479,9 @@ class SideWallSpill(LeafSystem):
                             int(body_of_geometry[gid]))
                            for gid, test, params, radius in self._primitives]
         self._points = section_points
-        #: (inputs, result) of the last sections computed (:meth:`_calc_sections`).
-        self._last_sections: tuple[bytes, tuple] | None = None
+        #: The last sections and section rates, with the inputs they came from.
+        self._last_sections: LastValue[tuple] = LastValue()
+        self._last_rates: LastValue[np.ndarray] = LastValue()
         self._body_index = {int(b): b for b in body_of_geometry.values()}
         self._starts_W = X_WM.multiply(np.column_stack(
             [geometry.sample_xy_m, np.zeros(geometry.n_samples)]).T).T
@@ -510,9 +504,10 @@ class SideWallSpill(LeafSystem):
                                                     AbstractValue.Make([RigidTransform()]))
         self._vels = self.DeclareAbstractInputPort("body_spatial_velocities",
                                                    AbstractValue.Make([SpatialVelocity()]))
+        self._plant_state = self.DeclareVectorInputPort("plant_state", plant_state_size)
         self.DeclareStateOutputPort("state", self._index)
         xd = {self.discrete_state_ticket(self._index)}
-        query = {self.input_port_ticket(self._query.get_index())}
+        query = {self.input_port_ticket(p.get_index()) for p in (self._query, self._plant_state)}
         panels = {self.input_port_ticket(self._panels.get_index())}
         self._sections = self.DeclareCacheEntry(
             "sections", ValueProducer(allocate=AbstractValue.Make((np.zeros(0, int), None)).Clone,
@@ -532,34 +527,32 @@ class SideWallSpill(LeafSystem):
         """(the held edge points' indices, their lobe sections: :func:`lobe_section.sections`
         on the obstacles at their poses now; None where none is held).
 
-        The sections are a function of the held points, their depth caps and the obstacles'
-        poses alone, and the same values come twice a step (the plant's sampled-output
-        update runs before the others, so the loggers at a step's end and the updates at the
-        next step's start see one plant state under different cache tickets): the last
-        result is kept with those values and returned while they are bit-for-bit the same.
+        The sections are a function of the held points and the plant's state alone (the
+        depth caps are the panels' travel, and every obstacle is a geometry of the plant's
+        bodies), and they are asked for twice a step on the same values under different
+        cache tickets: the last result is kept with those values (:mod:`oopdrake.memo`).
         """
-        g = self.geometry
         x = context.get_discrete_state(self._index).get_value()
-        held = np.flatnonzero(g.held(x))
+        held = np.flatnonzero(self.geometry.held(x))
         if len(held) == 0:
             value.set_value((held, None))
             return
+        value.set_value(self._last_sections.get(
+            bitwise_key(held, self._plant_state.Eval(context)),
+            lambda: (held, self._sections_now(context, held))))
+
+    def _sections_now(self, context: Context, held: np.ndarray):
+        """The held points' lobe sections on the obstacles at their poses now."""
+        g = self.geometry
         caps = g.depth_cap_m(self._panels.Eval(context)[: g.n_panels])[held]
         query = self._query.Eval(context)
-        poses = [query.GetPoseInWorld(gid) for gid, *_ in self._obstacles]
-        key = bitwise_key(held, caps, *(X.GetAsMatrix34() for X in poses))
-        if self._last_sections is not None and self._last_sections[0] == key:
-            value.set_value(self._last_sections[1])
-            return
-        obstacles = [Obstacle(kind, params, X.rotation().matrix(), X.translation(), body,
-                              radius)
-                     for X, (_, kind, params, radius, body)
-                     in zip(poses, self._obstacles, strict=True)]
-        result = (held, sections(self._starts_W[held], self._normals_W[held], self._axis,
-                                 caps, g.wall_m, obstacles, self._points,
-                                 self._strips[held]))
-        self._last_sections = (key, result)
-        value.set_value(result)
+        obstacles = []
+        for gid, kind, params, radius, body in self._obstacles:
+            X = query.GetPoseInWorld(gid)
+            obstacles.append(Obstacle(kind, params, X.rotation().matrix(), X.translation(),
+                                      body, radius))
+        return sections(self._starts_W[held], self._normals_W[held], self._axis, caps,
+                        g.wall_m, obstacles, self._points, self._strips[held])
 
     def _calc_section(self, context: Context, output) -> None:
         """Per edge point S, ∂S/∂h and the flat part on bodies (the free lobe's where not
@@ -587,12 +580,19 @@ class SideWallSpill(LeafSystem):
         return out
 
     def _calc_section_rate(self, context: Context, output) -> None:
-        """Per edge point dS/dt from the bodies' motion, m²/s (0 where not held)."""
-        out = np.zeros(self.geometry.n_samples)
+        """Per edge point dS/dt from the bodies' motion, m²/s (0 where not held; kept with
+        the held points and the plant's state, as the sections are)."""
         held, sec = self._sections.Eval(context)
-        if sec is not None and len(sec.load_body):
+        if sec is None or not len(sec.load_body):
+            output.SetFromVector(np.zeros(self.geometry.n_samples))
+            return
+
+        def compute() -> np.ndarray:
+            out = np.zeros(self.geometry.n_samples)
             out[held] = sec.rate_m2_per_s(self._load_velocities(context, sec))
-        output.SetFromVector(out)
+            return out
+        output.SetFromVector(self._last_rates.get(
+            bitwise_key(held, self._plant_state.Eval(context)), compute))
 
     def _calc_lobe_forces(self, context: Context, output) -> None:
         """Δp·∂V/∂x of the lobes on the obstacles' bodies (surface pressure and flanks)."""

@@ -126,6 +126,7 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
         obstacles={gid: inspector.GetShape(gid) for gid in obstacles},
         body_of_geometry={gid: plant.GetBodyFromFrameId(inspector.GetFrameId(gid)).index()
                           for gid in obstacles},
+        plant_state_size=plant.num_multibody_states(),
         gate_m=bag.membrane.spill_hold_gate_m,
         section_points=bag.membrane.spill_section_points))
     panel_state = plant.get_state_output_port(bag.model_instance)
@@ -136,6 +137,7 @@ def add_airbag_systems(builder: DiagramBuilder, plant, scene_graph, bag: BagHand
     builder.Connect(plant.get_body_poses_output_port(), spill.GetInputPort("body_poses"))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     spill.GetInputPort("body_spatial_velocities"))
+    builder.Connect(plant.get_state_output_port(), spill.GetInputPort("plant_state"))
     # Spill → plant: the lobes push the obstacles where they lie on them.
     builder.Connect(spill.GetOutputPort("lobe_forces"),
                     plant.get_applied_spatial_force_input_port())
