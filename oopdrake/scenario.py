@@ -337,12 +337,6 @@ def check_field(dotted: str) -> None:
         raise UserError(str(e).split(": ", 1)[-1]) from None
 
 
-def _get(obj: typing.Any, dotted: str) -> typing.Any:
-    for part in dotted.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
 def _constrained_fields(obj: typing.Any, prefix: str = "") -> typing.Iterator[
         tuple[str, typing.Any, Range | tuple[str, ...]]]:
     """(dotted name, value, allowed range or choices) of every constrained field, nested

@@ -99,16 +99,6 @@ class DummyTable:
         """Pelvis body mass: lower torso less lumbar spine and the lower lumbar link."""
         return self.lower_torso_kg - self.lumbar_spine_kg - LINK_MASS_KG
 
-    def segment_sum_kg(self) -> float:
-        """Sum of the published segment masses (both sides)."""
-        return (
-            self.head_kg
-            + self.neck_kg
-            + self.upper_torso_kg
-            + self.lower_torso_kg
-            + 2 * (self.upper_arm_kg + self.lower_arm_kg + self.upper_leg_kg + self.lower_leg_kg)
-        )
-
 
 # --- HIII 3-year-old (49 CFR 572 Subpart P); masses: NHTSA physical data, docs/study.md section 9.
 # Torso 6.541 kg (with jacket) is split upper/lower in the HIII 6yo ratio 5.557 : 6.237.
