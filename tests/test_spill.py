@@ -491,13 +491,40 @@ FREE_PLATE = ("directives=[{add_directives: {file: package://oopdrake/directives
               "{plate: {translation: [0.08, 0, 0.9]}}}}]")
 
 
+def _bag_at(built, root, q_m: float, phi: float = 0.5, held: np.ndarray | None = None,
+            panel_rate_mps: float = 0.0, plate_x_m: float | None = None,
+            closing_mps: float = 0.0):
+    """Set the free-deployment diagram's context ``root``: every panel at ``q_m`` moving out
+    at ``panel_rate_mps``, each lobe open ``phi`` (cap 1) with the ``held`` edge points (all
+    by default) and, with FREE_PLATE, the plate's face ``plate_x_m`` out from the wall,
+    closing on it at ``closing_mps``. Returns the spill system and its context."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+
+    plant = built.plant
+    plant_context = plant.GetMyMutableContextFromRoot(root)
+    for joint in built.bag.joints:
+        joint.set_translation(plant_context, q_m)
+        joint.set_translation_rate(plant_context, panel_rate_mps)
+    if plate_x_m is not None:
+        plate = plant.GetBodyByName("plate")
+        plant.SetFreeBodyPose(plant_context, plate, RigidTransform([plate_x_m, 0.0, 0.9]))
+        plant.SetFreeBodySpatialVelocity(plant_context, plate, SpatialVelocity(
+            np.zeros(3), np.array([-closing_mps, 0.0, 0.0])))
+    spill = built.diagram.GetSubsystemByName("side_wall_spill")
+    context = spill.GetMyMutableContextFromRoot(root)
+    g = spill.geometry
+    held = np.ones(g.n_samples, dtype=bool) if held is None else held
+    context.SetDiscreteState(np.concatenate([np.full(g.n, phi), np.zeros(g.n), np.ones(g.n),
+                                             held.astype(float)]))
+    return spill, context
+
+
 def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchanged(monkeypatch):
     """The sections are kept with the held points and the plant state they came from: a
     change of the lobes' opening alone reuses them (no new kernel call, same bits); a change
     of the panels' travel, of the held points or of the obstacle's pose alone computes them
     again, bit-for-bit what a fresh system gives for the same state."""
-    from pydrake.math import RigidTransform
-
     import oopdrake.bag.spill as spill_module
     from oopdrake.simulate import build_diagram
 
@@ -514,18 +541,8 @@ def test_the_spill_reuses_its_lobe_sections_only_while_their_inputs_are_unchange
     def section_of(built, root, q_m: float, phi: float, held: np.ndarray,
                    plate_x_m: float = 0.08) -> np.ndarray:
         """The spill's section output with every panel at ``q_m``, the given lobe state and
-        the plate's face-on centre ``plate_x_m`` out from the wall."""
-        plant = built.plant
-        plant_context = plant.GetMyMutableContextFromRoot(root)
-        for joint in built.bag.joints:
-            joint.set_translation(plant_context, q_m)
-        plant.SetFreeBodyPose(plant_context, plant.GetBodyByName("plate"),
-                              RigidTransform([plate_x_m, 0.0, 0.9]))
-        spill = built.diagram.GetSubsystemByName("side_wall_spill")
-        context = spill.GetMyMutableContextFromRoot(root)
-        g = spill.geometry
-        context.SetDiscreteState(np.concatenate([np.full(g.n, phi), np.zeros(g.n),
-                                                 np.ones(g.n), held.astype(float)]))
+        the plate's face ``plate_x_m`` out from the wall."""
+        spill, context = _bag_at(built, root, q_m, phi, held, plate_x_m=plate_x_m)
         return spill.GetOutputPort("section").Eval(context).copy()
 
     built = build_diagram(scenario)
@@ -555,9 +572,6 @@ def test_the_spill_reuses_its_section_rate_only_while_the_plant_state_is_unchang
     """The lobes' section rate is kept with the plant state it came from: asked again on the
     same state it is not computed again; the plate closing on the lobes twice as fast gives
     twice the (negative) rate, as a fresh system does."""
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.math import SpatialVelocity
-
     from oopdrake.bag.spill import SideWallSpill
     from oopdrake.simulate import build_diagram
 
@@ -574,19 +588,7 @@ def test_the_spill_reuses_its_section_rate_only_while_the_plant_state_is_unchang
     def rate_of(built, root, closing_mps: float) -> np.ndarray:
         """The section rate with every panel at 7.5 cm, every point held, and the plate at
         7 cm moving towards the wall at ``closing_mps``."""
-        plant = built.plant
-        plant_context = plant.GetMyMutableContextFromRoot(root)
-        for joint in built.bag.joints:
-            joint.set_translation(plant_context, 0.075)
-        plate = plant.GetBodyByName("plate")
-        plant.SetFreeBodyPose(plant_context, plate, RigidTransform([0.07, 0.0, 0.9]))
-        plant.SetFreeBodySpatialVelocity(plant_context, plate, SpatialVelocity(
-            np.zeros(3), np.array([-closing_mps, 0.0, 0.0])))
-        spill = built.diagram.GetSubsystemByName("side_wall_spill")
-        context = spill.GetMyMutableContextFromRoot(root)
-        g = spill.geometry
-        context.SetDiscreteState(np.concatenate([np.full(g.n, 0.5), np.zeros(g.n),
-                                                 np.ones(g.n), np.ones(g.n_samples)]))
+        spill, context = _bag_at(built, root, 0.075, plate_x_m=0.07, closing_mps=closing_mps)
         return spill.GetOutputPort("section_rate_m2_per_s").Eval(context).copy()
 
     built = build_diagram(scenario)
@@ -626,14 +628,7 @@ def test_the_bag_geometry_reuses_its_volume_only_while_its_inputs_are_unchanged(
 
     def geometry_at(built, root, q_m: float) -> tuple[float, float]:
         """Volume and rate with every panel at ``q_m`` moving out at 3 m/s, lobes open."""
-        plant_context = built.plant.GetMyMutableContextFromRoot(root)
-        for joint in built.bag.joints:
-            joint.set_translation(plant_context, q_m)
-            joint.set_translation_rate(plant_context, 3.0)
-        spill = built.diagram.GetSubsystemByName("side_wall_spill")
-        g = spill.geometry
-        spill.GetMyMutableContextFromRoot(root).SetDiscreteState(np.concatenate(
-            [np.full(g.n, 0.5), np.zeros(g.n), np.ones(g.n), np.ones(g.n_samples)]))
+        _bag_at(built, root, q_m, panel_rate_mps=3.0)
         geometry = built.diagram.GetSubsystemByName("bag_geometry")
         context = geometry.GetMyContextFromRoot(root)
         return (geometry.GetOutputPort("volume_m3").Eval(context)[0],
